@@ -1,0 +1,83 @@
+// prism bench plan: time plan calls (see common/perf/plan_bench.h).
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.h"
+#include "common/perf/plan_bench.h"
+
+namespace prism::cli {
+namespace {
+
+int g_exit_code = 0;
+
+struct BenchOptions {
+  std::string task_dims = "pusht";
+  std::string models;
+  std::string method = "prism_mppi";
+  int k = 128;
+  int calls = 30;
+  int warmup = 3;
+  std::string planner_json;
+  bool json = false;
+  bool no_peak = false;
+};
+
+int RunBenchPlan(const BenchOptions& o) {
+  PlanBenchOptions b;
+  auto method = ParseMethod(o.method);
+  if (!method.ok()) { std::cerr << "prism bench plan: " << method.status().message() << "\n"; return 2; }
+  if (*method == Method::kOracleMppi) {
+    std::cerr << "prism bench plan: oracle_mppi plans over the simulator, not a world model; use a world-model method\n";
+    return 2;
+  }
+  b.method = *method;
+  b.task_dims = o.task_dims;
+  b.models_dir = o.models;
+  b.calls = o.calls;
+  b.warmup = o.warmup;
+  b.measure_peak = !o.no_peak;
+  if (!o.planner_json.empty()) {
+    nlohmann::json j = nlohmann::json::parse(o.planner_json, nullptr, false);
+    if (j.is_discarded()) { std::cerr << "prism bench plan: --planner is not valid JSON\n"; return 2; }
+    if (Status s = b.planner.ApplyJson(j); !s.ok()) { std::cerr << "prism bench plan: " << s.message() << "\n"; return 2; }
+  }
+  b.planner.samples = o.k;
+  auto r = RunPlanBench(b);
+  if (!r.ok()) { std::cerr << "prism bench plan: " << r.status().ToString() << "\n"; return 1; }
+  const nlohmann::json& j = *r;
+  if (o.json) {
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::printf("%s %s K=%d J=%d H=%d: median %.2f ms, p90 %.2f ms per plan call (encode %.3f ms, prior+fusion %.3f ms)\n",
+                j["task_dims"].get<std::string>().c_str(), o.method.c_str(), o.k, j["J"].get<int>(),
+                j["H"].get<int>(), j["ms_per_plan_median"].get<double>(), j["ms_per_plan_p90"].get<double>(),
+                j["ms_encode_median"].get<double>(), j["ms_prior_and_fusion_median"].get<double>());
+    std::printf("%.1f GFLOP/s of a %.1f GFLOP/s FMA peak: efficiency %.2f\n", j["gflops"].get<double>(),
+                j["peak_gflops"].get<double>(), j["flop_efficiency"].get<double>());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int ExitCode() { return g_exit_code; }
+void SetExitCode(int code) { g_exit_code = code; }
+
+void RegisterBench(CLI::App& app) {
+  CLI::App* bench = app.add_subcommand("bench", "Benchmarks");
+  bench->require_subcommand(1);
+  auto o = std::make_shared<BenchOptions>();
+  CLI::App* plan = bench->add_subcommand("plan", "Time plan calls of one method (one thread) and report FLOP efficiency");
+  plan->add_option("--task-dims", o->task_dims, "default model sizes of this task")->check(CLI::IsMember({"pusht", "cube"}));
+  plan->add_option("--models", o->models, "directory with wm.safetensors and prior.safetensors (default: random models)");
+  plan->add_option("--method", o->method, "bc, mppi, mppi_warm, prism_mppi, prism_cem, cem");
+  plan->add_option("--K", o->k, "candidates per iteration")->check(CLI::Range(1, 1 << 20));
+  plan->add_option("--calls", o->calls, "timed plan calls")->check(CLI::Range(1, 100000));
+  plan->add_option("--warmup", o->warmup, "untimed plan calls first")->check(CLI::Range(0, 100000));
+  plan->add_option("--planner", o->planner_json, "planner overrides as JSON, e.g. '{\"iterations\": 10}'");
+  plan->add_flag("--no-peak", o->no_peak, "skip the FMA peak probe");
+  plan->add_flag("--json", o->json, "print JSON");
+  plan->callback([o] { SetExitCode(RunBenchPlan(*o)); });
+}
+
+}  // namespace prism::cli

@@ -1,0 +1,15 @@
+// The prism subcommands. Each Register* adds one subcommand to the app with a
+// callback; the callback stores its exit code for main to return.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace prism::cli {
+
+void RegisterDemo(CLI::App& app);   // prism demo
+void RegisterBench(CLI::App& app);  // prism bench plan
+
+int ExitCode();
+void SetExitCode(int code);
+
+}  // namespace prism::cli

@@ -1,0 +1,21 @@
+// prism: the command-line entry point. Thin: parses flags and calls into common/.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"prism: PRISM (prior-guided imagination sampling in world models) on the CPU"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("prism 0.1.0 (") + PRISM_GIT_COMMIT + ")");
+  prism::cli::RegisterDemo(app);
+  prism::cli::RegisterBench(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  return prism::cli::ExitCode();
+}

@@ -1,0 +1,25 @@
+# prism_common: the planner core, the Eigen inference engine and shared utilities.
+# Knows nothing of HTTP, SQLite or libtorch.
+add_library(prism_common STATIC
+  util/status.cc
+  util/random.cc
+  planning/planner_config.cc
+  planning/method.cc
+  planning/gaussian_sampler.cc
+  planning/elites.cc
+  planning/prior_fusion.cc
+  planning/action_scaler.cc
+  planning/mppi/mppi_planner.cc
+  planning/cem/cem_planner.cc
+  nn/safetensors.cc
+  nn/layers.cc
+  nn/model_io.cc
+  nn/world_model.cc
+  nn/prior_head.cc
+  policy/latent_planner.cc
+  perf/flops_probe.cc
+  perf/plan_bench.cc
+)
+target_include_directories(prism_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(prism_common PUBLIC prism_eigen nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(prism_common PUBLIC PRISM_GIT_COMMIT="${PRISM_GIT_COMMIT}")

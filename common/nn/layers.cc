@@ -1,0 +1,158 @@
+#include "common/nn/layers.h"
+
+#include <cmath>
+#include <unsupported/Eigen/SpecialFunctions>
+
+#include "common/util/random.h"
+
+namespace prism {
+
+namespace {
+ParamRef Ref(const std::string& name, std::vector<int64_t> shape, float* data) {
+  int64_t size = 1;
+  for (int64_t d : shape) size *= d;
+  return ParamRef{name, std::move(shape), data, size};
+}
+bool EndsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+}  // namespace
+
+void Linear::Params(const std::string& prefix, std::vector<ParamRef>* out) {
+  out->push_back(Ref(prefix + ".weight", {weight.rows(), weight.cols()}, weight.data()));
+  out->push_back(Ref(prefix + ".bias", {bias.size()}, bias.data()));
+}
+
+void GeluInPlace(Eigen::Ref<Eigen::MatrixXf> x) {
+  auto a = x.array();
+  a = 0.5f * a * (1.0f + (a * static_cast<float>(M_SQRT1_2)).erf());
+}
+
+void SiluInPlace(Eigen::Ref<Eigen::MatrixXf> x) {
+  auto a = x.array();
+  a = a / (1.0f + (-a).exp());
+}
+
+void ReluInPlace(Eigen::Ref<Eigen::MatrixXf> x) { x = x.cwiseMax(0.0f); }
+
+void SoftplusInPlace(Eigen::Ref<Eigen::MatrixXf> x) {
+  auto a = x.array();
+  a = (a > 20.0f).select(a, a.exp().log1p());
+}
+
+void ApplyInPlace(Activation act, Eigen::Ref<Eigen::MatrixXf> x) {
+  switch (act) {
+    case Activation::kGelu: GeluInPlace(x); return;
+    case Activation::kSilu: SiluInPlace(x); return;
+    case Activation::kRelu: ReluInPlace(x); return;
+  }
+}
+
+bool ParseActivation(const std::string& name, Activation* out) {
+  if (name == "gelu") *out = Activation::kGelu;
+  else if (name == "silu") *out = Activation::kSilu;
+  else if (name == "relu") *out = Activation::kRelu;
+  else return false;
+  return true;
+}
+
+const char* ActivationName(Activation a) {
+  switch (a) {
+    case Activation::kGelu: return "gelu";
+    case Activation::kSilu: return "silu";
+    case Activation::kRelu: return "relu";
+  }
+  return "unknown";
+}
+
+void LayerNorm::ForwardInPlace(Eigen::Ref<Eigen::MatrixXf> x) const {
+  const float inv_n = 1.0f / static_cast<float>(x.rows());
+  for (Eigen::Index c = 0; c < x.cols(); ++c) {
+    auto col = x.col(c).array();
+    const float mean = col.sum() * inv_n;
+    col -= mean;
+    const float var = col.square().sum() * inv_n;
+    col = col * (1.0f / std::sqrt(var + eps)) * weight.array() + bias.array();
+  }
+}
+
+void LayerNorm::Params(const std::string& prefix, std::vector<ParamRef>* out) {
+  out->push_back(Ref(prefix + ".weight", {weight.size()}, weight.data()));
+  out->push_back(Ref(prefix + ".bias", {bias.size()}, bias.data()));
+}
+
+void BatchNorm::ForwardInPlace(Eigen::Ref<Eigen::MatrixXf> x) const {
+  const Eigen::ArrayXf scale = weight.array() / (running_var.array() + eps).sqrt();
+  const Eigen::ArrayXf shift = bias.array() - running_mean.array() * scale;
+  x.array().colwise() *= scale;
+  x.array().colwise() += shift;
+}
+
+void BatchNorm::Params(const std::string& prefix, std::vector<ParamRef>* out) {
+  out->push_back(Ref(prefix + ".weight", {weight.size()}, weight.data()));
+  out->push_back(Ref(prefix + ".bias", {bias.size()}, bias.data()));
+  out->push_back(Ref(prefix + ".running_mean", {running_mean.size()}, running_mean.data()));
+  out->push_back(Ref(prefix + ".running_var", {running_var.size()}, running_var.data()));
+}
+
+Conv2d::Conv2d(int in, int out, int k, int s, int p)
+    : weight(out, in * k * k), bias(out), in_channels(in), out_channels(out), kernel(k), stride(s), padding(p) {
+  weight.setZero();
+  bias.setZero();
+}
+
+void Conv2d::Forward(const Eigen::Ref<const Eigen::MatrixXf>& x, int height, int width, Eigen::MatrixXf* cols,
+                     Eigen::MatrixXf* y) const {
+  const int oh = OutSize(height), ow = OutSize(width);
+  cols->resize(static_cast<Eigen::Index>(in_channels) * kernel * kernel, static_cast<Eigen::Index>(oh) * ow);
+  // im2col: row (c, ky, kx) matches PyTorch's weight flattening; column = output pixel.
+  for (int oy = 0; oy < oh; ++oy) {
+    for (int ox = 0; ox < ow; ++ox) {
+      float* dst = cols->col(static_cast<Eigen::Index>(oy) * ow + ox).data();
+      for (int c = 0; c < in_channels; ++c) {
+        for (int ky = 0; ky < kernel; ++ky) {
+          const int iy = oy * stride - padding + ky;
+          for (int kx = 0; kx < kernel; ++kx) {
+            const int ix = ox * stride - padding + kx;
+            const bool inside = iy >= 0 && iy < height && ix >= 0 && ix < width;
+            *dst++ = inside ? x(c, static_cast<Eigen::Index>(iy) * width + ix) : 0.0f;
+          }
+        }
+      }
+    }
+  }
+  y->resize(out_channels, static_cast<Eigen::Index>(oh) * ow);
+  y->noalias() = weight * (*cols);
+  y->colwise() += bias;
+}
+
+void Conv2d::Params(const std::string& prefix, std::vector<ParamRef>* out) {
+  out->push_back(Ref(prefix + ".weight", {out_channels, in_channels, kernel, kernel}, weight.data()));
+  out->push_back(Ref(prefix + ".bias", {bias.size()}, bias.data()));
+}
+
+void RandomInitParams(const std::vector<ParamRef>& params, uint64_t seed) {
+  for (size_t p = 0; p < params.size(); ++p) {
+    const ParamRef& r = params[p];
+    const uint64_t key = DeriveKey({seed, p});
+    Eigen::Map<Eigen::VectorXf> v(r.data, r.size);
+    if (EndsWith(r.name, "running_var")) { v.setOnes(); continue; }
+    if (EndsWith(r.name, "running_mean")) { v.setZero(); continue; }
+    const bool is_norm = r.shape.size() == 1 && (r.name.find("norm") != std::string::npos ||
+                                                 r.name.find("bn") != std::string::npos);
+    if (is_norm) {
+      if (EndsWith(r.name, "weight")) v.setOnes(); else v.setZero();
+      continue;
+    }
+    // fan_in: weights [out, in, ...] -> in * kernel area; a bias shares its weight's fan_in,
+    // which is the previous param's.
+    int64_t fan_in = 1;
+    const ParamRef& w = (r.shape.size() >= 2 || p == 0) ? r : params[p - 1];
+    for (size_t d = 1; d < w.shape.size(); ++d) fan_in *= w.shape[d];
+    const float bound = 1.0f / std::sqrt(static_cast<float>(std::max<int64_t>(fan_in, 1)));
+    FillUniform(key, r.data, static_cast<size_t>(r.size));
+    v.array() = (v.array() * 2.0f - 1.0f) * bound;
+  }
+}
+
+}  // namespace prism

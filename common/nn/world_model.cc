@@ -1,0 +1,281 @@
+#include "common/nn/world_model.h"
+
+#include "common/nn/model_io.h"
+
+namespace prism {
+namespace {
+
+// ImageNet statistics, per RGB channel (the LeWM preprocessing).
+constexpr float kMean[3] = {0.485f, 0.456f, 0.406f};
+constexpr float kStd[3] = {0.229f, 0.224f, 0.225f};
+
+}  // namespace
+
+StatusOr<WorldModelConfig> WorldModelConfig::ForTask(const std::string& task_dims) {
+  WorldModelConfig c;
+  if (task_dims == "pusht") c.action_dim = 2;
+  else if (task_dims == "cube") c.action_dim = 5;
+  else return InvalidArgument("unknown task '" + task_dims + "' (valid: pusht, cube)");
+  return c;
+}
+
+nlohmann::json WorldModelConfig::ToJson() const {
+  return {{"family", "prism-jepa-cnn"},
+          {"image_size", image_size},
+          {"embed_dim", embed_dim},
+          {"encoder_channels", encoder_channels},
+          {"encoder_kernel", encoder_kernel},
+          {"encoder_stride", encoder_stride},
+          {"encoder_padding", encoder_padding},
+          {"encoder_activation", ActivationName(encoder_activation)},
+          {"projector_hidden", projector_hidden},
+          {"action_dim", action_dim},
+          {"action_block", action_block},
+          {"action_hidden", action_hidden},
+          {"action_embed", action_embed},
+          {"history", history},
+          {"predictor_hidden", predictor_hidden},
+          {"predictor_depth", predictor_depth}};
+}
+
+StatusOr<WorldModelConfig> WorldModelConfig::FromJson(const nlohmann::json& j) {
+  if (!j.is_object()) return InvalidArgument("world-model config must be a JSON object");
+  static const char* kKnown[] = {"family", "image_size", "embed_dim", "encoder_channels", "encoder_kernel",
+                                 "encoder_stride", "encoder_padding", "encoder_activation", "projector_hidden",
+                                 "action_dim", "action_block", "action_hidden", "action_embed", "history",
+                                 "predictor_hidden", "predictor_depth"};
+  for (const auto& [key, _] : j.items()) {
+    bool ok = false;
+    for (const char* k : kKnown) ok = ok || key == k;
+    if (!ok) return InvalidArgument("world-model config: unknown field '" + key + "'");
+  }
+  WorldModelConfig c;
+  std::string family = "prism-jepa-cnn", act = ActivationName(c.encoder_activation);
+  PRISM_RETURN_IF_ERROR(JsonString(j, "family", &family));
+  if (family != "prism-jepa-cnn")
+    return InvalidArgument("world-model config: family '" + family + "' is not supported (expected prism-jepa-cnn)");
+  PRISM_RETURN_IF_ERROR(JsonInt(j, "image_size", &c.image_size));
+  PRISM_RETURN_IF_ERROR(JsonInt(j, "embed_dim", &c.embed_dim));
+  PRISM_RETURN_IF_ERROR(JsonIntList(j, "encoder_channels", &c.encoder_channels));
+  PRISM_RETURN_IF_ERROR(JsonInt(j, "encoder_kernel", &c.encoder_kernel));
+  PRISM_RETURN_IF_ERROR(JsonInt(j, "encoder_stride", &c.encoder_stride));
+  PRISM_RETURN_IF_ERROR(JsonInt(j, "encoder_padding", &c.encoder_padding, 0));
+  PRISM_RETURN_IF_ERROR(JsonString(j, "encoder_activation", &act));
+  if (!ParseActivation(act, &c.encoder_activation))
+    return InvalidArgument("world-model config: unknown encoder_activation '" + act + "' (gelu, silu, relu)");
+  PRISM_RETURN_IF_ERROR(JsonInt(j, "projector_hidden", &c.projector_hidden));
+  PRISM_RETURN_IF_ERROR(JsonInt(j, "action_dim", &c.action_dim));
+  PRISM_RETURN_IF_ERROR(JsonInt(j, "action_block", &c.action_block));
+  PRISM_RETURN_IF_ERROR(JsonInt(j, "action_hidden", &c.action_hidden));
+  PRISM_RETURN_IF_ERROR(JsonInt(j, "action_embed", &c.action_embed));
+  PRISM_RETURN_IF_ERROR(JsonInt(j, "history", &c.history));
+  PRISM_RETURN_IF_ERROR(JsonInt(j, "predictor_hidden", &c.predictor_hidden));
+  PRISM_RETURN_IF_ERROR(JsonInt(j, "predictor_depth", &c.predictor_depth));
+  PRISM_RETURN_IF_ERROR(c.Validate());
+  return c;
+}
+
+Status WorldModelConfig::Validate() const {
+  int size = image_size;
+  for (size_t i = 0; i < encoder_channels.size(); ++i) {
+    size = (size + 2 * encoder_padding - encoder_kernel) / encoder_stride + 1;
+    if (size < 1)
+      return InvalidArgument("world-model config: image_size " + std::to_string(image_size) + " shrinks below 1 pixel at conv " +
+                             std::to_string(i) + "; use a larger image or fewer encoder layers");
+  }
+  return Status::Ok();
+}
+
+WorldModel::WorldModel(const WorldModelConfig& c) : config_(c) {
+  int in = 3, size = c.image_size;
+  for (int ch : c.encoder_channels) {
+    convs_.emplace_back(in, ch, c.encoder_kernel, c.encoder_stride, c.encoder_padding);
+    conv_bns_.emplace_back(ch);
+    size = convs_.back().OutSize(size);
+    in = ch;
+  }
+  fc_ = Linear(in * size * size, c.embed_dim);
+  proj_in_ = Linear(c.embed_dim, c.projector_hidden);
+  proj_bn_ = BatchNorm(c.projector_hidden);
+  proj_out_ = Linear(c.projector_hidden, c.embed_dim);
+  act_in_ = Linear(c.action_block * c.action_dim, c.action_hidden);
+  act_out_ = Linear(c.action_hidden, c.action_embed);
+  int pin = c.history * c.embed_dim + c.action_embed;
+  for (int i = 0; i < c.predictor_depth; ++i) {
+    pred_fc_.emplace_back(pin, c.predictor_hidden);
+    pred_norm_.emplace_back(c.predictor_hidden);
+    pin = c.predictor_hidden;
+  }
+  pred_out_ = Linear(c.predictor_hidden, c.embed_dim);
+}
+
+std::vector<ParamRef> WorldModel::Params() {
+  std::vector<ParamRef> p;
+  for (size_t i = 0; i < convs_.size(); ++i) {
+    convs_[i].Params("encoder.convs." + std::to_string(i), &p);
+    conv_bns_[i].Params("encoder.bns." + std::to_string(i), &p);
+  }
+  fc_.Params("encoder.fc", &p);
+  proj_in_.Params("projector.0", &p);
+  proj_bn_.Params("projector.1", &p);
+  proj_out_.Params("projector.3", &p);
+  act_in_.Params("action_encoder.0", &p);
+  act_out_.Params("action_encoder.2", &p);
+  for (size_t i = 0; i < pred_fc_.size(); ++i) {
+    pred_fc_[i].Params("predictor.blocks." + std::to_string(i) + ".fc", &p);
+    pred_norm_[i].Params("predictor.blocks." + std::to_string(i) + ".norm", &p);
+  }
+  pred_out_.Params("predictor.out", &p);
+  return p;
+}
+
+int64_t WorldModel::num_params() const { return CountParams(const_cast<WorldModel*>(this)->Params()); }
+
+void WorldModel::SplitFirstLayer() {
+  const int hist = config_.history * config_.embed_dim;
+  first_hist_ = pred_fc_[0].weight.leftCols(hist);
+  first_act_ = pred_fc_[0].weight.rightCols(config_.action_embed);
+}
+
+StatusOr<WorldModel> WorldModel::Random(const WorldModelConfig& config, uint64_t seed) {
+  PRISM_RETURN_IF_ERROR(config.Validate());
+  WorldModel m(config);
+  RandomInitParams(m.Params(), seed);
+  m.SplitFirstLayer();
+  return m;
+}
+
+StatusOr<WorldModel> WorldModel::Load(const std::string& path) {
+  PRISM_ASSIGN_OR_RETURN(SafetensorsFile file, SafetensorsFile::Load(path));
+  PRISM_ASSIGN_OR_RETURN(nlohmann::json cj, MetadataJson(file, "config"));
+  auto config = WorldModelConfig::FromJson(cj);
+  if (!config.ok()) return config.status().WithContext("'" + path + "'");
+  WorldModel m(*config);
+  PRISM_RETURN_IF_ERROR(LoadParams(file, m.Params()));
+  m.SplitFirstLayer();
+  return m;
+}
+
+Status WorldModel::Save(const std::string& path, const std::map<std::string, std::string>& metadata) const {
+  std::map<std::string, std::string> meta = metadata;
+  meta["config"] = config_.ToJson().dump();
+  meta["format"] = "prism-world-model-v1";
+  return SaveParams(path, const_cast<WorldModel*>(this)->Params(), meta);
+}
+
+Status WorldModel::Encode(const Image& image, EncoderWorkspace* ws, Eigen::VectorXf* z) const {
+  const int p = config_.image_size;
+  if (image.height != p || image.width != p || image.rgb.size() != static_cast<size_t>(p) * p * 3)
+    return InvalidArgument("encoder expects a " + std::to_string(p) + "x" + std::to_string(p) + " RGB image, got " +
+                           std::to_string(image.height) + "x" + std::to_string(image.width));
+  // HWC bytes are exactly a (3 x P*P) column-major matrix: normalise per channel (row).
+  ws->input.resize(3, static_cast<Eigen::Index>(p) * p);
+  Eigen::Map<const Eigen::Matrix<uint8_t, 3, Eigen::Dynamic>> bytes(image.rgb.data(), 3, ws->input.cols());
+  ws->input = bytes.cast<float>();
+  for (int c = 0; c < 3; ++c)
+    ws->input.row(c) = (ws->input.row(c).array() * (1.0f / 255.0f) - kMean[c]) * (1.0f / kStd[c]);
+  int size = p;
+  const Eigen::MatrixXf* x = &ws->input;
+  Eigen::MatrixXf* bufs[2] = {&ws->a, &ws->b};
+  for (size_t i = 0; i < convs_.size(); ++i) {
+    Eigen::MatrixXf* y = bufs[i % 2];
+    convs_[i].Forward(*x, size, size, &ws->cols, y);
+    conv_bns_[i].ForwardInPlace(*y);
+    ApplyInPlace(config_.encoder_activation, *y);
+    size = convs_[i].OutSize(size);
+    x = y;
+  }
+  // PyTorch flattens CHW: the transpose of our (C x HW) map, read column-major.
+  ws->cols = x->transpose();
+  ws->flat = Eigen::Map<const Eigen::VectorXf>(ws->cols.data(), ws->cols.size());
+  ws->fc.resize(fc_.out());
+  fc_.Forward(ws->flat, ws->fc);
+  ws->proj.resize(proj_in_.out());
+  proj_in_.Forward(ws->fc, ws->proj);
+  proj_bn_.ForwardInPlace(ws->proj);
+  GeluInPlace(ws->proj);
+  z->resize(proj_out_.out());
+  proj_out_.Forward(ws->proj, *z);
+  return Status::Ok();
+}
+
+void WorldModel::Rollout(const Eigen::Ref<const Eigen::VectorXf>& history,
+                         const Eigen::Ref<const Eigen::MatrixXf>& candidates, RolloutWorkspace* ws,
+                         Eigen::MatrixXf* final_z) const {
+  const Eigen::Index d = config_.embed_dim, hist = config_.history, ph = config_.predictor_hidden;
+  const Eigen::Index block = static_cast<Eigen::Index>(config_.action_block) * config_.action_dim;
+  const Eigen::Index k = candidates.cols();
+  const Eigen::Index horizon = candidates.rows() / block;
+  const Eigen::Index steps = k * horizon;
+
+  // Action encoder over every (candidate, step) block at once: the (H*B*A x K) batch
+  // is, in memory, a (B*A x K*H) matrix whose column k*H + h is block h of candidate k.
+  Eigen::Map<const Eigen::MatrixXf, 0, Eigen::OuterStride<>> blocks(candidates.data(), block, steps,
+                                                                     Eigen::OuterStride<>(block));
+  ws->action_hidden.resize(act_in_.out(), steps);
+  act_in_.Forward(blocks, ws->action_hidden);
+  SiluInPlace(ws->action_hidden);
+  ws->action_embed.resize(act_out_.out(), steps);
+  act_out_.Forward(ws->action_hidden, ws->action_embed);
+  // The action half of the first predictor layer, for all steps in one GEMM.
+  ws->action_proj.resize(ph, steps);
+  ws->action_proj.noalias() = first_act_ * ws->action_embed;
+
+  ws->trajectory.resize((hist + horizon) * d, k);
+  ws->trajectory.topRows(hist * d) = history.replicate(1, k);
+  ws->h0.resize(ph, k);
+  ws->h1.resize(ph, k);
+  ws->delta.resize(d, k);
+  ws->first_step.resize(ph);
+  const Eigen::VectorXf& b0 = pred_fc_[0].bias;
+  for (Eigen::Index s = 0; s < horizon; ++s) {
+    Eigen::Map<const Eigen::MatrixXf, 0, Eigen::OuterStride<>> act(ws->action_proj.data() + s * ph, ph, k,
+                                                                    Eigen::OuterStride<>(ph * horizon));
+    if (s == 0) {
+      // Every candidate starts from the same history: one matrix-vector product.
+      ws->first_step.noalias() = first_hist_ * history;
+      ws->first_step += b0;
+      ws->h0 = act.colwise() + ws->first_step;
+    } else {
+      ws->h0.noalias() = first_hist_ * ws->trajectory.middleRows(s * d, hist * d);
+      ws->h0 += act;
+      ws->h0.colwise() += b0;
+    }
+    pred_norm_[0].ForwardInPlace(ws->h0);
+    GeluInPlace(ws->h0);
+    Eigen::MatrixXf* cur = &ws->h0;
+    Eigen::MatrixXf* nxt = &ws->h1;
+    for (size_t l = 1; l < pred_fc_.size(); ++l) {
+      pred_fc_[l].Forward(*cur, *nxt);
+      pred_norm_[l].ForwardInPlace(*nxt);
+      GeluInPlace(*nxt);
+      std::swap(cur, nxt);
+    }
+    pred_out_.Forward(*cur, ws->delta);
+    ws->trajectory.middleRows((hist + s) * d, d) = ws->trajectory.middleRows((hist + s - 1) * d, d) + ws->delta;
+  }
+  *final_z = ws->trajectory.bottomRows(d);
+}
+
+int64_t WorldModel::RolloutFlops(int samples, int horizon) const {
+  const int64_t steps = static_cast<int64_t>(samples) * horizon;
+  int64_t f = steps * (act_in_.flops_per_sample() + act_out_.flops_per_sample());
+  f += steps * 2ll * first_act_.rows() * first_act_.cols();
+  f += 2ll * first_hist_.rows() * first_hist_.cols();                              // step 0: shared
+  f += static_cast<int64_t>(samples) * (horizon - 1) * 2ll * first_hist_.rows() * first_hist_.cols();
+  for (size_t l = 1; l < pred_fc_.size(); ++l) f += steps * pred_fc_[l].flops_per_sample();
+  f += steps * pred_out_.flops_per_sample();
+  return f;
+}
+
+int64_t WorldModel::EncodeFlops() const {
+  int64_t f = 0;
+  int size = config_.image_size;
+  for (const Conv2d& c : convs_) {
+    f += c.flops(size, size);
+    size = c.OutSize(size);
+  }
+  return f + fc_.flops_per_sample() + proj_in_.flops_per_sample() + proj_out_.flops_per_sample();
+}
+
+}  // namespace prism

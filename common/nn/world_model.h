@@ -1,0 +1,112 @@
+// The JEPA world model at plan time: a frozen image encoder h (pixels -> z) and an
+// action-conditioned predictor f that rolls z forward one block (B env steps) at a time.
+//
+//   encoder    image (P x P x 3, uint8) -> ImageNet-normalised -> [Conv2d -> BatchNorm -> act] x L
+//              -> flatten (CHW, as PyTorch) -> fc -> projector (Linear -> BatchNorm1d -> GELU -> Linear) -> z in R^D
+//   action     one block of B*A normalised actions -> Linear -> SiLU -> Linear -> e in R^E
+//   predictor  x = [z_{t-h+1}, ..., z_t, e_t] -> [Linear -> LayerNorm -> GELU] x depth -> Linear -> dz
+//              z_{t+1} = z_t + dz   (residual: the predictor learns the change)
+//
+// Every size is in WorldModelConfig, stored as JSON in the safetensors metadata
+// under "config"; tensor names follow the equivalent PyTorch module's state_dict.
+// The rollout is batched over K candidates: one GEMM per layer per step, and the
+// workspace is reused, so a warmed-up rollout does not allocate.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "common/nn/layers.h"
+#include "common/util/image.h"
+#include "common/util/status.h"
+
+namespace prism {
+
+struct WorldModelConfig {
+  int image_size = 64;  // P: square RGB input
+  int embed_dim = 64;   // D
+  std::vector<int> encoder_channels = {32, 64, 128, 128};
+  int encoder_kernel = 4;
+  int encoder_stride = 2;
+  int encoder_padding = 1;
+  Activation encoder_activation = Activation::kSilu;
+  int projector_hidden = 512;
+  int action_dim = 2;     // A: env action dimension
+  int action_block = 5;   // B: env steps per predictor step (frame-skip)
+  int action_hidden = 64;
+  int action_embed = 32;  // E
+  int history = 3;        // h: embeddings the predictor sees
+  int predictor_hidden = 256;
+  int predictor_depth = 2;
+
+  // Default sizes for a task's action dimension: "pusht" (A = 2) or "cube" (A = 5).
+  static StatusOr<WorldModelConfig> ForTask(const std::string& task_dims);
+  static StatusOr<WorldModelConfig> FromJson(const nlohmann::json& j);
+  nlohmann::json ToJson() const;
+  Status Validate() const;
+};
+
+// Scratch buffers for one thread's rollouts; sized on first use.
+struct RolloutWorkspace {
+  Eigen::MatrixXf action_hidden, action_embed, action_proj;  // per (candidate, step) column
+  Eigen::MatrixXf trajectory;  // ((history + H) * D) x K: slot j = rows [j*D, (j+1)*D)
+  Eigen::MatrixXf h0, h1;      // predictor activations (hidden x K)
+  Eigen::MatrixXf delta;       // D x K
+  Eigen::VectorXf first_step;  // hidden: the history term of step 0, shared by all candidates
+};
+
+struct EncoderWorkspace {
+  Eigen::MatrixXf input, cols, a, b;
+  Eigen::VectorXf flat, fc, proj;
+};
+
+class WorldModel {
+ public:
+  // Random PyTorch-like initialisation (for benchmarks and tests).
+  static StatusOr<WorldModel> Random(const WorldModelConfig& config, uint64_t seed);
+  // Loads config (metadata "config") and weights; strict about names, dtypes and shapes.
+  static StatusOr<WorldModel> Load(const std::string& path);
+  // Writes config and weights; `metadata` adds entries such as "provenance".
+  Status Save(const std::string& path, const std::map<std::string, std::string>& metadata = {}) const;
+
+  const WorldModelConfig& config() const { return config_; }
+  int embed_dim() const { return config_.embed_dim; }
+  int64_t num_params() const;
+
+  // z = h(image). The image must be image_size x image_size.
+  Status Encode(const Image& image, EncoderWorkspace* ws, Eigen::VectorXf* z) const;
+
+  // Rolls K candidates forward H = candidates.rows() / (B*A) blocks from the
+  // history (h*D values, oldest first) and writes each final embedding into
+  // final_z (D x K, resized).
+  void Rollout(const Eigen::Ref<const Eigen::VectorXf>& history, const Eigen::Ref<const Eigen::MatrixXf>& candidates,
+               RolloutWorkspace* ws, Eigen::MatrixXf* final_z) const;
+
+  // Multiply-add FLOPs (2 per MAC) of the GEMMs in one Rollout / one Encode.
+  int64_t RolloutFlops(int samples, int horizon) const;
+  int64_t EncodeFlops() const;
+
+  std::vector<ParamRef> Params();
+
+ private:
+  explicit WorldModel(const WorldModelConfig& config);
+  void SplitFirstLayer();  // caches the history / action column blocks of the first predictor layer
+
+  WorldModelConfig config_;
+  std::vector<Conv2d> convs_;
+  std::vector<BatchNorm> conv_bns_;
+  Linear fc_;
+  Linear proj_in_;
+  BatchNorm proj_bn_;
+  Linear proj_out_;
+  Linear act_in_, act_out_;
+  std::vector<Linear> pred_fc_;
+  std::vector<LayerNorm> pred_norm_;
+  Linear pred_out_;
+  RowMatrixXf first_hist_, first_act_;  // pred_fc_[0].weight split into [history | action] columns
+};
+
+}  // namespace prism

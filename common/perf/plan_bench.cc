@@ -1,0 +1,109 @@
+#include "common/perf/plan_bench.h"
+
+#include <algorithm>
+#include <optional>
+#include <chrono>
+#include <vector>
+
+#include "common/nn/prior_head.h"
+#include "common/nn/world_model.h"
+#include "common/perf/flops_probe.h"
+#include "common/policy/latent_planner.h"
+#include "common/util/random.h"
+
+namespace prism {
+namespace {
+
+double Percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const size_t lo = static_cast<size_t>(pos);
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (v[hi] - v[lo]) * (pos - static_cast<double>(lo));
+}
+
+Image RandomImage(int size, uint64_t key) {
+  Image img(size, size);
+  for (size_t i = 0; i < img.rgb.size(); ++i) img.rgb[i] = static_cast<uint8_t>(CounterBits(key, i) >> 56);
+  return img;
+}
+
+}  // namespace
+
+StatusOr<nlohmann::json> RunPlanBench(const PlanBenchOptions& o) {
+  if (o.calls < 1) return InvalidArgument("bench: --calls must be >= 1");
+  std::optional<WorldModel> wm;
+  std::optional<PriorHead> prior;
+  if (!o.models_dir.empty()) {
+    PRISM_ASSIGN_OR_RETURN(wm, WorldModel::Load(o.models_dir + "/wm.safetensors"));
+    if (MethodUsesPrior(o.method)) { PRISM_ASSIGN_OR_RETURN(prior, PriorHead::Load(o.models_dir + "/prior.safetensors")); }
+  } else {
+    PRISM_ASSIGN_OR_RETURN(WorldModelConfig wc, WorldModelConfig::ForTask(o.task_dims));
+    wc.action_block = o.planner.action_block;
+    PRISM_ASSIGN_OR_RETURN(wm, WorldModel::Random(wc, o.seed));
+    PriorHeadConfig pc;
+    pc.embed_dim = wc.embed_dim;
+    pc.horizon = o.planner.horizon;
+    pc.action_block = wc.action_block;
+    pc.action_dim = wc.action_dim;
+    PRISM_ASSIGN_OR_RETURN(prior, PriorHead::Random(pc, o.seed + 1));
+  }
+  PRISM_ASSIGN_OR_RETURN(auto planner, LatentPlanner::Create(o.method, o.planner, &*wm, prior ? &*prior : nullptr));
+
+  const WorldModelConfig& wc = wm->config();
+  const int d = wc.embed_dim;
+  EncoderWorkspace enc_ws;
+  Eigen::VectorXf z, z_goal, history(static_cast<Eigen::Index>(wc.history) * d), plan;
+  PRISM_RETURN_IF_ERROR(wm->Encode(RandomImage(wc.image_size, DeriveKey({o.seed, 99})), &enc_ws, &z_goal));
+
+  std::vector<double> total_ms, encode_ms, prior_ms;
+  for (int c = 0; c < o.warmup + o.calls; ++c) {
+    const Image obs = RandomImage(wc.image_size, DeriveKey({o.seed, static_cast<uint64_t>(c)}));
+    const auto t0 = std::chrono::steady_clock::now();
+    PRISM_RETURN_IF_ERROR(wm->Encode(obs, &enc_ws, &z));
+    const auto t1 = std::chrono::steady_clock::now();
+    for (int h = 0; h < wc.history; ++h) history.segment(static_cast<Eigen::Index>(h) * d, d) = z;
+    PlanCallStats stats;
+    PRISM_RETURN_IF_ERROR(planner->Plan(history, z_goal, DeriveKey({o.seed, 7, static_cast<uint64_t>(c)}), &plan, &stats));
+    const auto t2 = std::chrono::steady_clock::now();
+    if (c < o.warmup) continue;
+    total_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t0).count());
+    encode_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    prior_ms.push_back(stats.prior_ms);
+  }
+
+  const PlannerConfig& pc = o.planner;
+  int64_t flops = wm->EncodeFlops();
+  if (MethodUsesPrior(o.method)) flops += prior->Flops();
+  if (o.method != Method::kBc) flops += static_cast<int64_t>(pc.iterations) * wm->RolloutFlops(pc.samples, pc.horizon);
+  const double median = Percentile(total_ms, 0.5);
+  const double gflops = static_cast<double>(flops) / (median * 1e-3) / 1e9;
+  const double peak = o.measure_peak ? MeasurePeakGflops() : 0.0;
+
+  nlohmann::json j;
+  j["task_dims"] = o.models_dir.empty() ? o.task_dims : "models:" + o.models_dir;
+  j["method"] = MethodName(o.method);
+  j["K"] = pc.samples;
+  j["J"] = pc.iterations;
+  j["H"] = pc.horizon;
+  j["B"] = pc.action_block;
+  j["A"] = wc.action_dim;
+  j["threads"] = 1;
+  j["calls"] = o.calls;
+  j["ms_per_plan_median"] = median;
+  j["ms_per_plan_p90"] = Percentile(total_ms, 0.9);
+  j["ms_per_plan_min"] = *std::min_element(total_ms.begin(), total_ms.end());
+  j["ms_encode_median"] = Percentile(encode_ms, 0.5);
+  j["ms_prior_and_fusion_median"] = Percentile(prior_ms, 0.5);
+  j["flops_per_plan"] = flops;
+  j["gflops"] = gflops;
+  j["peak_gflops"] = peak;
+  j["flop_efficiency"] = peak > 0 ? gflops / peak : 0.0;
+  j["world_model_params"] = wm->num_params();
+  j["prior_params"] = prior ? prior->num_params() : 0;
+  j["world_model_config"] = wc.ToJson();
+  j["git_commit"] = PRISM_GIT_COMMIT;
+  return j;
+}
+
+}  // namespace prism

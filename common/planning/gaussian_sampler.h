@@ -1,0 +1,25 @@
+// GaussianSampler: K candidates around a diagonal Gaussian, candidate 0 = the mean.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+
+#include "common/planning/planner.h"
+
+namespace prism {
+
+class GaussianSampler {
+ public:
+  // Sizes the buffers for `samples` candidates of `dim` values.
+  void Reserve(int dim, int samples);
+
+  // Fills candidates (dim x K) with column 0 = mean and column k = mean + std .* eps_k,
+  // eps drawn from the counter stream `key`. Does not allocate after Reserve.
+  void Sample(const DiagonalGaussian& g, uint64_t key, Eigen::MatrixXf* candidates);
+
+ private:
+  Eigen::VectorXf noise_;
+  Eigen::VectorXf scratch_;
+};
+
+}  // namespace prism

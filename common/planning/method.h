@@ -1,0 +1,40 @@
+// Method: the one enum of planning methods, with the one string table that the
+// CLI, the API and the results use.
+//
+//   bc           execute the prior's mean mu_p, no planning
+//   mppi         vanilla MPPI: init N(0, sigma_pi^2), mean-only updates
+//   mppi_warm    warm-start MPPI: init N(mu_p, sigma_pi^2)
+//   prism_mppi   PRISM: init by product-of-Gaussians fusion, sigma fixed
+//   prism_cem    PoG init, then CEM refits mean and std each iteration
+//   cem          vanilla CEM: init N(0, sigma_pi^2)
+//   oracle_mppi  MPPI over the true simulator (an upper bound)
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/util/status.h"
+
+namespace prism {
+
+enum class Method { kBc, kMppi, kMppiWarm, kPrismMppi, kPrismCem, kCem, kOracleMppi };
+
+// How the first iteration's sampling distribution is built (protocol.md section 1).
+enum class InitMode { kNone, kWarmStart, kPog };
+
+// Which update rule runs the J iterations.
+enum class Optimizer { kNone, kMppi, kCem };
+
+std::string_view MethodName(Method m);
+StatusOr<Method> ParseMethod(std::string_view name);  // error lists the valid names
+const std::vector<Method>& AllMethods();
+
+InitMode MethodInitMode(Method m);
+Optimizer MethodOptimizer(Method m);
+bool MethodUsesPrior(Method m);       // bc, mppi_warm, prism_mppi, prism_cem
+bool MethodUsesWorldModel(Method m);  // every planner except bc and oracle_mppi
+bool MethodUsesSamples(Method m);     // K matters (all but bc)
+std::string_view InitModeName(InitMode m);
+
+}  // namespace prism

@@ -1,0 +1,84 @@
+#include "common/policy/latent_planner.h"
+
+#include <chrono>
+
+#include "common/planning/cem/cem_planner.h"
+#include "common/planning/mppi/mppi_planner.h"
+#include "common/planning/prior_fusion.h"
+
+namespace prism {
+namespace {
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+std::unique_ptr<Planner> MakePlanner(Optimizer optimizer, const PlannerConfig& config) {
+  switch (optimizer) {
+    case Optimizer::kMppi: return std::make_unique<MppiPlanner>(config);
+    case Optimizer::kCem: return std::make_unique<CemPlanner>(config);
+    case Optimizer::kNone: return nullptr;
+  }
+  return nullptr;
+}
+
+LatentPlanner::LatentPlanner(Method method, const PlannerConfig& config, const WorldModel* model,
+                             const PriorHead* prior)
+    : method_(method), config_(config), model_(model), prior_(prior),
+      plan_size_(config.PlanSize(model->config().action_dim)),
+      planner_(MakePlanner(MethodOptimizer(method), config)), cost_(model) {}
+
+StatusOr<std::unique_ptr<LatentPlanner>> LatentPlanner::Create(Method method, const PlannerConfig& config,
+                                                               const WorldModel* model, const PriorHead* prior) {
+  PRISM_RETURN_IF_ERROR(config.Validate());
+  if (!MethodUsesWorldModel(method) && method != Method::kBc)
+    return InvalidArgument("method '" + std::string(MethodName(method)) + "' does not plan over a world model");
+  if (model == nullptr) return InvalidArgument("LatentPlanner needs a world model");
+  const WorldModelConfig& wm = model->config();
+  if (config.action_block != wm.action_block)
+    return InvalidArgument("planner action_block " + std::to_string(config.action_block) +
+                           " differs from the world model's " + std::to_string(wm.action_block));
+  if (MethodUsesPrior(method)) {
+    if (prior == nullptr)
+      return InvalidArgument("method '" + std::string(MethodName(method)) + "' needs a prior head (prior.safetensors)");
+    const PriorHeadConfig& pc = prior->config();
+    if (pc.embed_dim != wm.embed_dim || pc.action_dim != wm.action_dim || pc.action_block != wm.action_block ||
+        pc.horizon != config.horizon)
+      return InvalidArgument("prior head (D=" + std::to_string(pc.embed_dim) + ", H=" + std::to_string(pc.horizon) +
+                             ", B=" + std::to_string(pc.action_block) + ", A=" + std::to_string(pc.action_dim) +
+                             ") does not match world model / planner (D=" + std::to_string(wm.embed_dim) +
+                             ", H=" + std::to_string(config.horizon) + ", B=" + std::to_string(wm.action_block) +
+                             ", A=" + std::to_string(wm.action_dim) + ")");
+  }
+  return std::unique_ptr<LatentPlanner>(new LatentPlanner(method, config, model, prior));
+}
+
+Status LatentPlanner::Plan(const Eigen::Ref<const Eigen::VectorXf>& history,
+                           const Eigen::Ref<const Eigen::VectorXf>& goal, uint64_t key, Eigen::VectorXf* plan,
+                           PlanCallStats* stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int d = model_->embed_dim();
+  if (history.size() != static_cast<Eigen::Index>(model_->config().history) * d || goal.size() != d)
+    return InvalidArgument("plan: history must hold " + std::to_string(model_->config().history) + " x " +
+                           std::to_string(d) + " values and goal " + std::to_string(d));
+  const InitMode mode = MethodInitMode(method_);
+  const bool uses_prior = MethodUsesPrior(method_);
+  if (uses_prior) prior_->Forward(history.tail(d), goal, &prior_ws_, &prior_out_);
+  if (method_ == Method::kBc) {
+    *plan = prior_out_.mean;
+    if (stats) stats->prior_ms = stats->plan_ms = MsSince(t0);
+    return Status::Ok();
+  }
+  PRISM_RETURN_IF_ERROR(InitialDistribution(mode, config_, plan_size_, uses_prior ? &prior_out_ : nullptr, &init_));
+  if (stats) stats->prior_ms = MsSince(t0);
+  cost_.Bind(history, goal);
+  planner_->Plan(init_, key, cost_, &result_);
+  *plan = result_.plan;
+  if (stats) {
+    stats->plan_ms = MsSince(t0);
+    stats->best_cost = result_.best_cost;
+  }
+  return Status::Ok();
+}
+
+}  // namespace prism

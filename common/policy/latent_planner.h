@@ -1,0 +1,61 @@
+// LatentPlanner: one plan call of any world-model method (bc, mppi, mppi_warm,
+// prism_mppi, prism_cem, cem), from embeddings to a normalised action plan.
+//
+//   1. (methods with a prior) (mu_p, sigma_p) = g([z_t ; z_g])
+//   2. initial distribution by the method's init mode (none / warm_start / pog)
+//   3. J iterations of MPPI or CEM over the world model (bc: return mu_p)
+//
+// Not thread-safe (it owns the planner's scratch); use one per thread.
+#pragma once
+
+#include <memory>
+
+#include "common/nn/prior_head.h"
+#include "common/nn/world_model.h"
+#include "common/planning/method.h"
+#include "common/planning/planner.h"
+#include "common/planning/planner_config.h"
+#include "common/policy/world_model_cost.h"
+
+namespace prism {
+
+struct PlanCallStats {
+  double prior_ms = 0;  // prior-head forward + fusion
+  double plan_ms = 0;   // the whole call
+  float best_cost = 0;
+};
+
+class LatentPlanner {
+ public:
+  // prior may be null only for methods that do not use one.
+  static StatusOr<std::unique_ptr<LatentPlanner>> Create(Method method, const PlannerConfig& config,
+                                                         const WorldModel* model, const PriorHead* prior);
+
+  // history: config.history embeddings (oldest first, the last is z_t); goal: z_g.
+  // `key` carries all randomness (derive it from seed, episode and call index).
+  // Writes H*B*A normalised actions into *plan.
+  Status Plan(const Eigen::Ref<const Eigen::VectorXf>& history, const Eigen::Ref<const Eigen::VectorXf>& goal,
+              uint64_t key, Eigen::VectorXf* plan, PlanCallStats* stats = nullptr);
+
+  const PlannerConfig& config() const { return config_; }
+  Method method() const { return method_; }
+
+ private:
+  LatentPlanner(Method method, const PlannerConfig& config, const WorldModel* model, const PriorHead* prior);
+
+  Method method_;
+  PlannerConfig config_;
+  const WorldModel* model_;
+  const PriorHead* prior_;
+  int plan_size_;
+  std::unique_ptr<Planner> planner_;
+  WorldModelCost cost_;
+  PriorWorkspace prior_ws_;
+  DiagonalGaussian prior_out_, init_;
+  PlanResult result_;
+};
+
+// Makes the planner of an optimizer (kMppi or kCem).
+std::unique_ptr<Planner> MakePlanner(Optimizer optimizer, const PlannerConfig& config);
+
+}  // namespace prism
