@@ -78,10 +78,10 @@ StatusOr<WorldModelConfig> WorldModelConfig::FromJson(const nlohmann::json& j) {
 Status WorldModelConfig::Validate() const {
   int size = image_size;
   for (size_t i = 0; i < encoder_channels.size(); ++i) {
-    size = (size + 2 * encoder_padding - encoder_kernel) / encoder_stride + 1;
-    if (size < 1)
+    if (size + 2 * encoder_padding < encoder_kernel)
       return InvalidArgument("world-model config: image_size " + std::to_string(image_size) + " shrinks below 1 pixel at conv " +
                              std::to_string(i) + "; use a larger image or fewer encoder layers");
+    size = (size + 2 * encoder_padding - encoder_kernel) / encoder_stride + 1;
   }
   return Status::Ok();
 }

@@ -7,7 +7,6 @@ namespace prism {
 void GaussianSampler::Reserve(int dim, int samples) {
   const Eigen::Index n = static_cast<Eigen::Index>(dim) * std::max(samples - 1, 0);
   if (noise_.size() < n) noise_.resize(n);
-  if (scratch_.size() < n + 1) scratch_.resize(n + 1);
 }
 
 void GaussianSampler::Sample(const DiagonalGaussian& g, uint64_t key, Eigen::MatrixXf* candidates) {
@@ -16,7 +15,7 @@ void GaussianSampler::Sample(const DiagonalGaussian& g, uint64_t key, Eigen::Mat
   Reserve(static_cast<int>(dim), static_cast<int>(k));
   candidates->col(0) = g.mean;
   if (k <= 1) return;
-  FillStandardNormal(key, noise_.data(), static_cast<size_t>(dim * (k - 1)), scratch_.data());
+  FillStandardNormal(key, noise_.data(), static_cast<size_t>(dim * (k - 1)), &scratch_);
   Eigen::Map<const Eigen::MatrixXf> eps(noise_.data(), dim, k - 1);
   candidates->rightCols(k - 1) = (eps.array().colwise() * g.stddev.array()).colwise() + g.mean.array();
 }

@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "common/planning/planner.h"
+#include "common/util/random.h"
 
 namespace prism {
 
@@ -19,7 +20,7 @@ class GaussianSampler {
 
  private:
   Eigen::VectorXf noise_;
-  Eigen::VectorXf scratch_;
+  NormalScratch scratch_;
 };
 
 }  // namespace prism

@@ -17,32 +17,35 @@ void FillUniform(uint64_t key, float* out, size_t n) {
   for (size_t i = 0; i < n; ++i) out[i] = static_cast<float>(CounterBits(key, i) >> 40) * kInv24;
 }
 
-void FillStandardNormal(uint64_t key, float* out, size_t n, float* scratch) {
+void FillStandardNormal(uint64_t key, float* out, size_t n, NormalScratch* scratch) {
   if (n == 0) return;
-  // Each 64-bit word gives two 24-bit uniforms: u1 in (0, 1] (so log is finite), u2 in [0, 1).
+  // Word i gives two 24-bit uniforms: u1 in (0, 1] (so log is finite) and u2 in [0, 1);
+  // outputs 2i and 2i + 1 are r cos(theta) and r sin(theta).
   const size_t pairs = (n + 1) / 2;
-  float* u1 = scratch;
-  float* u2 = out;  // out has >= pairs floats; overwritten below
-  constexpr float kInv24 = 1.0f / 16777216.0f;
-  for (size_t i = 0; i < pairs; ++i) {
-    const uint64_t b = CounterBits(key, i);
-    u1[i] = static_cast<float>((b >> 40) + 1) * kInv24;
-    u2[i] = static_cast<float>((b >> 8) & 0xFFFFFFull) * kInv24;
+  constexpr size_t kPad = 16;  // a multiple of every SIMD packet size: no scalar tail
+  const Eigen::Index padded = static_cast<Eigen::Index>((pairs + kPad - 1) / kPad * kPad);
+  NormalScratch& s = *scratch;
+  if (s.radius.size() != padded) {
+    s.radius.resize(padded);
+    s.angle.resize(padded);
+    s.cosine.resize(padded);
+    s.sine.resize(padded);
   }
-  using Arr = Eigen::Map<Eigen::ArrayXf>;
-  Arr a1(u1, static_cast<Eigen::Index>(pairs));
-  Arr a2(u2, static_cast<Eigen::Index>(pairs));
-  // r = sqrt(-2 ln u1), theta = 2 pi u2. Store r in scratch, theta in scratch[pairs..] is not
-  // available, so compute sin into the second half of out first, then cos into the first half.
-  a1 = (-2.0f * a1.log()).sqrt();
-  a2 *= 2.0f * std::numbers::pi_v<float>;
-  // out[0..pairs) currently holds theta. Write r*sin(theta) to out[pairs..n) then r*cos in place.
-  const size_t second = n - pairs;  // pairs or pairs - 1
-  if (second > 0) {
-    Eigen::Map<Eigen::ArrayXf> hi(out + pairs, static_cast<Eigen::Index>(second));
-    hi = a1.head(static_cast<Eigen::Index>(second)) * a2.head(static_cast<Eigen::Index>(second)).sin();
+  constexpr float kInv24 = 1.0f / 16777216.0f;  // 2^-24
+  for (Eigen::Index i = 0; i < padded; ++i) {
+    const uint64_t b = CounterBits(key, static_cast<uint64_t>(i));
+    s.radius[i] = static_cast<float>((b >> 40) + 1) * kInv24;
+    s.angle[i] = static_cast<float>((b >> 8) & 0xFFFFFFull) * kInv24;
   }
-  a2 = a1 * a2.cos();
+  s.radius = (-2.0f * s.radius.log()).sqrt();
+  s.angle *= 2.0f * std::numbers::pi_v<float>;
+  s.cosine = s.radius * s.angle.cos();
+  s.sine = s.radius * s.angle.sin();
+  for (size_t i = 0; i < n / 2; ++i) {
+    out[2 * i] = s.cosine[static_cast<Eigen::Index>(i)];
+    out[2 * i + 1] = s.sine[static_cast<Eigen::Index>(i)];
+  }
+  if (n % 2) out[n - 1] = s.cosine[static_cast<Eigen::Index>(n / 2)];
 }
 
 }  // namespace prism

@@ -11,6 +11,8 @@
 #include <cstdint>
 #include <initializer_list>
 
+#include <Eigen/Core>
+
 namespace prism {
 
 // SplitMix64 finaliser: a bijection of 64-bit words with good avalanche.
@@ -31,8 +33,16 @@ inline uint64_t CounterBits(uint64_t key, uint64_t i) { return Mix64(key ^ Mix64
 // Fills out[0..n) with uniform floats in [0, 1), element i from CounterBits(key, i).
 void FillUniform(uint64_t key, float* out, size_t n);
 
+// Aligned buffers for FillStandardNormal, reused across calls (no allocation once sized).
+struct NormalScratch {
+  Eigen::ArrayXf radius, angle, cosine, sine;
+};
+
 // Fills out[0..n) with standard normal floats (Box-Muller on counter-based
-// uniforms, vectorised with Eigen). `scratch` must hold n + 1 floats.
-void FillStandardNormal(uint64_t key, float* out, size_t n, float* scratch);
+// uniforms, vectorised with Eigen). The transcendental math runs on aligned,
+// packet-padded scratch, so every element takes the same (vector) code path and
+// the result never depends on the alignment of `out`.
+// Element j depends only on (key, j): a longer draw extends a shorter one.
+void FillStandardNormal(uint64_t key, float* out, size_t n, NormalScratch* scratch);
 
 }  // namespace prism
