@@ -1,0 +1,69 @@
+// Task: one simulated environment (PushT on Box2D, Cube on MuJoCo), the single
+// interface that data collection, evaluation, the oracle planner and the worker use.
+//
+// Invariants every task keeps:
+//   * Reset(seed) is a pure function of the seed.
+//   * SetState(GetState()) followed by the same actions reproduces the same
+//     trajectory bit for bit (the state vector is the *full* simulator state).
+//   * Render() of the same state gives the same bytes.
+//   * Actions are raw env actions (not normalised), A values, clipped to the bounds.
+// A Task instance is not thread-safe; use one per thread (Clone() makes another).
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/util/image.h"
+#include "common/util/status.h"
+
+namespace prism {
+
+// The full simulator state, opaque to everything but its task.
+using TaskState = std::vector<double>;
+
+class Task {
+ public:
+  virtual ~Task() = default;
+
+  virtual std::string_view name() const = 0;
+  virtual int action_dim() const = 0;
+  // Per-dimension bounds of a raw env action; Step clips to them.
+  virtual Eigen::VectorXf action_low() const = 0;
+  virtual Eigen::VectorXf action_high() const = 0;
+
+  // A random initial state drawn from `seed` (PushT: agent and block poses; Cube:
+  // the cube's position on the table and the arm at home).
+  virtual void Reset(uint64_t seed) = 0;
+  virtual TaskState GetState() const = 0;
+  // Fails (and changes nothing) if the vector has the wrong size or invalid values.
+  virtual Status SetState(const TaskState& state) = 0;
+
+  // Advances one env step (PushT: 10 physics substeps at 10 Hz; Cube: 25 at 20 Hz).
+  virtual void Step(const float* action) = 0;
+
+  // RGB observation of the current state, size x size, without any goal overlay.
+  virtual Status Render(int size, Image* out) = 0;
+
+  // The task's success test of the current state against a goal state.
+  virtual bool IsSuccess(const TaskState& goal) const = 0;
+  // A distance to the goal state in the task's natural units (PushT: the success
+  // test's pixel norm plus a weighted angle term; Cube: cube-to-target metres);
+  // the oracle planner's cost and the "final distance" of episode records.
+  virtual double Distance(const TaskState& goal) const = 0;
+
+  // The low-dimensional state stored in datasets (PushT: agent x, y, block x, y,
+  // angle, agent vx, vy; Cube: see its header).
+  virtual std::vector<float> ObservationState() const = 0;
+
+  // An independent instance with the same configuration (for another thread).
+  virtual std::unique_ptr<Task> Clone() const = 0;
+};
+
+// Looks a task up by name ("pusht", "cube"). The error lists the valid names.
+StatusOr<std::unique_ptr<Task>> MakeTask(std::string_view name);
+std::vector<std::string> TaskNames();
+
+}  // namespace prism
