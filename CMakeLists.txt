@@ -52,6 +52,7 @@ if(NOT PRISM_GIT_COMMIT)
 endif()
 
 add_subdirectory(common)
+add_subdirectory(common/tasks)
 add_subdirectory(cli)
 
 if(PRISM_BUILD_BENCHMARKS)

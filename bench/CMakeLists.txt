@@ -1,2 +1,10 @@
 add_executable(plan_benchmark plan_benchmark.cc)
 target_link_libraries(plan_benchmark PRIVATE prism_common benchmark::benchmark)
+
+# Per-task simulator benchmarks: env steps per second and ms per rendered frame.
+foreach(task pusht cube)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${task}_benchmark.cc)
+    add_executable(${task}_benchmark ${task}_benchmark.cc)
+    target_link_libraries(${task}_benchmark PRIVATE prism_tasks benchmark::benchmark)
+  endif()
+endforeach()

@@ -1,0 +1,2 @@
+add_subdirectory(pusht)
+add_subdirectory(cube)

@@ -1,0 +1,1 @@
+# Cube task tests (added with the task).

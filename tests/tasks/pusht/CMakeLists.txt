@@ -1,0 +1,1 @@
+# PushT task tests (added with the task).
