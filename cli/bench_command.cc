@@ -18,6 +18,7 @@ struct BenchOptions {
   int calls = 30;
   int warmup = 3;
   std::string planner_json;
+  std::string wm_json;
   bool json = false;
   bool no_peak = false;
 };
@@ -40,6 +41,14 @@ int RunBenchPlan(const BenchOptions& o) {
     nlohmann::json j = nlohmann::json::parse(o.planner_json, nullptr, false);
     if (j.is_discarded()) { std::cerr << "prism bench plan: --planner is not valid JSON\n"; return 2; }
     if (Status s = b.planner.ApplyJson(j); !s.ok()) { std::cerr << "prism bench plan: " << s.message() << "\n"; return 2; }
+  }
+  if (!o.wm_json.empty()) {
+    b.wm_overrides = nlohmann::json::parse(o.wm_json, nullptr, false);
+    if (b.wm_overrides.is_discarded() || !b.wm_overrides.is_object()) {
+      std::cerr << "prism bench plan: --wm-config must be a JSON object\n";
+      return 2;
+    }
+    if (!o.models.empty()) { std::cerr << "prism bench plan: --wm-config applies to random models, not --models\n"; return 2; }
   }
   b.planner.samples = o.k;
   auto r = RunPlanBench(b);
@@ -75,6 +84,8 @@ void RegisterBench(CLI::App& app) {
   plan->add_option("--calls", o->calls, "timed plan calls")->check(CLI::Range(1, 100000));
   plan->add_option("--warmup", o->warmup, "untimed plan calls first")->check(CLI::Range(0, 100000));
   plan->add_option("--planner", o->planner_json, "planner overrides as JSON, e.g. '{\"iterations\": 10}'");
+  plan->add_option("--wm-config", o->wm_json,
+                   "world-model size overrides for the random models as JSON, e.g. '{\"predictor_hidden\": 192}'");
   plan->add_flag("--no-peak", o->no_peak, "skip the FMA peak probe");
   plan->add_flag("--json", o->json, "print JSON");
   plan->callback([o] { SetExitCode(RunBenchPlan(*o)); });

@@ -1,7 +1,7 @@
 #include "common/nn/layers.h"
 
 #include <cmath>
-#include <unsupported/Eigen/SpecialFunctions>
+#include <cstring>
 
 #include "common/util/random.h"
 
@@ -23,9 +23,46 @@ void Linear::Params(const std::string& prefix, std::vector<ParamRef>* out) {
   out->push_back(Ref(prefix + ".bias", {bias.size()}, bias.data()));
 }
 
+namespace {
+
+// GELU(x) = x Phi(x) = 0.5 x (1 + erf(x / sqrt 2)), the exact erf form. Eigen 3.4's
+// erf() runs scalar here (3x slower than this), so erf comes from Abramowitz &
+// Stegun 7.1.26 (|error| < 1.5e-7), written via erfc(|u|) = q(t) exp(-u^2) so that
+// negative inputs do not cancel: GELU(x) = x (1 - q/2) for x >= 0, x q / 2 for x < 0.
+// Fixed-size chunks keep every element on the same vector path (no scalar tail),
+// so results never depend on buffer alignment or length.
+constexpr int kGeluChunk = 64;
+using GeluChunk = Eigen::Array<float, kGeluChunk, 1>;
+
+void GeluChunkInPlace(float* data) {
+  Eigen::Map<GeluChunk> x(data);
+  constexpr float p = 0.3275911f, a1 = 0.254829592f, a2 = -0.284496736f, a3 = 1.421413741f,
+                  a4 = -1.453152027f, a5 = 1.061405429f;
+  const GeluChunk u = (x * static_cast<float>(M_SQRT1_2)).abs();
+  const GeluChunk t = (1.0f + p * u).inverse();
+  const GeluChunk q = (t * (a1 + t * (a2 + t * (a3 + t * (a4 + t * a5))))) * (-u * u).exp();  // erfc(u)
+  x = (x >= 0.0f).select(x * (1.0f - 0.5f * q), 0.5f * x * q);
+}
+
+void GeluContiguous(float* data, Eigen::Index n) {
+  Eigen::Index i = 0;
+  for (; i + kGeluChunk <= n; i += kGeluChunk) GeluChunkInPlace(data + i);
+  if (i < n) {
+    alignas(64) float tail[kGeluChunk] = {};
+    std::memcpy(tail, data + i, static_cast<size_t>(n - i) * sizeof(float));
+    GeluChunkInPlace(tail);
+    std::memcpy(data + i, tail, static_cast<size_t>(n - i) * sizeof(float));
+  }
+}
+
+}  // namespace
+
 void GeluInPlace(Eigen::Ref<Eigen::MatrixXf> x) {
-  auto a = x.array();
-  a = 0.5f * a * (1.0f + (a * static_cast<float>(M_SQRT1_2)).erf());
+  if (x.outerStride() == x.rows()) {
+    GeluContiguous(x.data(), x.size());
+  } else {
+    for (Eigen::Index c = 0; c < x.cols(); ++c) GeluContiguous(x.col(c).data(), x.rows());
+  }
 }
 
 void SiluInPlace(Eigen::Ref<Eigen::MatrixXf> x) {
@@ -73,6 +110,19 @@ void LayerNorm::ForwardInPlace(Eigen::Ref<Eigen::MatrixXf> x) const {
     col -= mean;
     const float var = col.square().sum() * inv_n;
     col = col * (1.0f / std::sqrt(var + eps)) * weight.array() + bias.array();
+  }
+}
+
+void BiasLayerNormGeluInPlace(const Eigen::VectorXf& bias, const LayerNorm& norm, Eigen::Ref<Eigen::MatrixXf> x) {
+  const float inv_n = 1.0f / static_cast<float>(x.rows());
+  for (Eigen::Index c = 0; c < x.cols(); ++c) {
+    auto col = x.col(c).array();
+    col += bias.array();
+    const float mean = col.sum() * inv_n;
+    col -= mean;
+    const float var = col.square().sum() * inv_n;
+    col = col * (1.0f / std::sqrt(var + norm.eps)) * norm.weight.array() + norm.bias.array();
+    GeluContiguous(x.col(c).data(), x.rows());
   }
 }
 

@@ -66,6 +66,11 @@ struct LayerNorm {
   void Params(const std::string& prefix, std::vector<ParamRef>* out);
 };
 
+// x <- GELU(LayerNorm(x + bias)) per column in one pass (each column stays in L1):
+// the predictor's hot path after its GEMM. Same result as the three separate steps
+// up to float rounding of the fused sums.
+void BiasLayerNormGeluInPlace(const Eigen::VectorXf& bias, const LayerNorm& norm, Eigen::Ref<Eigen::MatrixXf> x);
+
 // BatchNorm in inference mode: y = (x - running_mean) / sqrt(running_var + eps) * weight + bias,
 // per feature (rows of a (features x batch) matrix, or channels of a (C x HW) feature map).
 // PyTorch's num_batches_tracked is not needed at inference and is not stored.

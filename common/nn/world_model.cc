@@ -236,19 +236,18 @@ void WorldModel::Rollout(const Eigen::Ref<const Eigen::VectorXf>& history,
       ws->first_step.noalias() = first_hist_ * history;
       ws->first_step += b0;
       ws->h0 = act.colwise() + ws->first_step;
+      pred_norm_[0].ForwardInPlace(ws->h0);
+      GeluInPlace(ws->h0);
     } else {
       ws->h0.noalias() = first_hist_ * ws->trajectory.middleRows(s * d, hist * d);
       ws->h0 += act;
-      ws->h0.colwise() += b0;
+      BiasLayerNormGeluInPlace(b0, pred_norm_[0], ws->h0);
     }
-    pred_norm_[0].ForwardInPlace(ws->h0);
-    GeluInPlace(ws->h0);
     Eigen::MatrixXf* cur = &ws->h0;
     Eigen::MatrixXf* nxt = &ws->h1;
     for (size_t l = 1; l < pred_fc_.size(); ++l) {
-      pred_fc_[l].Forward(*cur, *nxt);
-      pred_norm_[l].ForwardInPlace(*nxt);
-      GeluInPlace(*nxt);
+      nxt->noalias() = pred_fc_[l].weight * (*cur);
+      BiasLayerNormGeluInPlace(pred_fc_[l].bias, pred_norm_[l], *nxt);
       std::swap(cur, nxt);
     }
     pred_out_.Forward(*cur, ws->delta);

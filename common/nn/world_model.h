@@ -39,7 +39,7 @@ struct WorldModelConfig {
   int action_hidden = 64;
   int action_embed = 32;  // E
   int history = 3;        // h: embeddings the predictor sees
-  int predictor_hidden = 256;
+  int predictor_hidden = 192;
   int predictor_depth = 2;
 
   // Default sizes for a task's action dimension: "pusht" (A = 2) or "cube" (A = 5).

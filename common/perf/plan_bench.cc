@@ -38,8 +38,11 @@ StatusOr<nlohmann::json> RunPlanBench(const PlanBenchOptions& o) {
     PRISM_ASSIGN_OR_RETURN(wm, WorldModel::Load(o.models_dir + "/wm.safetensors"));
     if (MethodUsesPrior(o.method)) { PRISM_ASSIGN_OR_RETURN(prior, PriorHead::Load(o.models_dir + "/prior.safetensors")); }
   } else {
-    PRISM_ASSIGN_OR_RETURN(WorldModelConfig wc, WorldModelConfig::ForTask(o.task_dims));
-    wc.action_block = o.planner.action_block;
+    PRISM_ASSIGN_OR_RETURN(WorldModelConfig base, WorldModelConfig::ForTask(o.task_dims));
+    base.action_block = o.planner.action_block;
+    nlohmann::json merged = base.ToJson();
+    merged.merge_patch(o.wm_overrides);
+    PRISM_ASSIGN_OR_RETURN(WorldModelConfig wc, WorldModelConfig::FromJson(merged));
     PRISM_ASSIGN_OR_RETURN(wm, WorldModel::Random(wc, o.seed));
     PriorHeadConfig pc;
     pc.embed_dim = wc.embed_dim;

@@ -18,6 +18,7 @@ namespace prism {
 struct PlanBenchOptions {
   std::string task_dims = "pusht";  // default model sizes of "pusht" (A = 2) or "cube" (A = 5)
   std::string models_dir;           // if set: load <dir>/wm.safetensors and <dir>/prior.safetensors
+  nlohmann::json wm_overrides = nlohmann::json::object();  // fields of WorldModelConfig to change (random models only)
   Method method = Method::kPrismMppi;
   PlannerConfig planner;            // samples = K
   int calls = 30;                   // timed plan calls

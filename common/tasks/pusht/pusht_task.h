@@ -1,0 +1,136 @@
+// PushT: push a T-shaped block to a fixed goal pose with a disc agent, on Box2D.
+//
+// Semantics follow the reference gym-pusht environment (protocol.md section 5):
+// a 512 x 512 pixel world with walls at 5 and 506, a disc agent of radius 15
+// driven by a PD rule towards a relative target (agent position + 100 * action)
+// for 10 substeps of 10 ms per env step, and a T block of mass 1 that only moves
+// while something pushes it (the reference engine's damping 0).
+//
+// Conventions (the reference's, kept everywhere: state, success, rendering):
+//   * Pixel units; x to the right, y DOWN (the screen's direction). Row r of a
+//     rendered image shows world y = (r + 0.5) * 512 / size.
+//   * An angle rotates body coordinates into world coordinates with the usual
+//     matrix [cos -sin; sin cos]; with y down, a positive angle turns clockwise
+//     on screen.
+//   * The block's pose (x, y, angle) is that of its body origin: the midpoint of
+//     the top edge of the T's bar. In body coordinates the bar spans
+//     x in [-60, 60], y in [0, 30] and the stem x in [-15, 15], y in [30, 120];
+//     the centre of gravity is the mean of the two rectangles' centroids,
+//     (0, 45) (not the area-weighted centroid), as gym-pusht sets it.
+//   * The block angle in the state is wrapped to [-pi, pi) after every step.
+//
+// Physics mapping: Box2D works in metres at kPixelsPerMetre; the state and the
+// API stay in pixels. The state vector (7 doubles) is the *whole* simulator
+// state: every Step() builds a fresh Box2D world from it, so no hidden solver
+// state (warm-starting impulses, contact lists, broad-phase trees) survives
+// between env steps and SetState(GetState()) reproduces trajectories bit for bit.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <numbers>
+#include <string_view>
+#include <vector>
+
+#include "common/tasks/task.h"
+
+namespace prism {
+namespace pusht {
+
+// Layout of the state vector (also ObservationState, as floats).
+enum StateIndex : int {
+  kAgentX = 0,
+  kAgentY,
+  kBlockX,
+  kBlockY,
+  kBlockAngle,
+  kAgentVx,
+  kAgentVy,
+  kStateSize,
+};
+
+constexpr double kWorldSize = 512.0;   // pixels
+constexpr double kWallLow = 5.0;       // wall centre lines (2 px radius segments)
+constexpr double kWallHigh = 506.0;
+constexpr double kWallRadius = 2.0;
+constexpr double kAgentRadius = 15.0;
+constexpr double kActionScale = 100.0;  // target = agent position + 100 * action
+constexpr double kKp = 100.0, kKv = 20.0;
+constexpr double kDt = 0.01;            // physics substep, seconds
+constexpr int kSubsteps = 10;           // per env step (10 Hz control)
+constexpr double kPixelsPerMetre = 100.0;  // Box2D scale: the bar is 1.2 m x 0.3 m
+
+// The T in body coordinates (pixels); see the header comment.
+constexpr double kBarHalfWidth = 60.0, kBarHeight = 30.0;
+constexpr double kStemHalfWidth = 15.0, kStemBottom = 120.0;
+constexpr double kCogY = 45.0;                  // (0, 15) and (0, 75) averaged
+constexpr double kBlockMass = 1.0;
+constexpr double kBlockInertia = 3000.0;        // about the centre of gravity, px^2 (the reference's value)
+constexpr double kFriction = 1.0;               // agent and block; walls have none (the reference sets none)
+
+// The fixed goal pose of the expert and of the debug overlay.
+struct BlockPose {
+  double x = 0, y = 0, angle = 0;
+};
+constexpr BlockPose kGoalPose{256.0, 256.0, std::numbers::pi / 4};
+
+// Thresholds of the success test.
+constexpr double kSuccessDistance = 20.0;              // pixels
+constexpr double kSuccessAngle = std::numbers::pi / 9;  // radians
+// Distance(): pixel norm + kAngleWeight * |angle difference| (100 px per radian,
+// so the angle threshold pi/9 weighs about as much as 35 px).
+constexpr double kAngleWeight = 100.0;
+
+// Wraps an angle to [-pi, pi).
+double WrapAngle(double angle);
+
+// The block-pose-only test the expert uses: block position within 20 px and
+// angle within pi/9 of `goal` (default: the fixed goal pose). The agent is ignored.
+bool BlockPoseReached(const TaskState& state, const BlockPose& goal = kGoalPose);
+
+// The T's outline (8 vertices, world pixels) for a block pose, clockwise on screen
+// starting at the bar's top-left corner.
+std::array<std::array<double, 2>, 8> BlockOutline(const BlockPose& pose);
+
+// Distance (pixels) from a world point to the T at `pose` (0 inside).
+double DistanceToBlock(const BlockPose& pose, double x, double y);
+
+}  // namespace pusht
+
+class PushTTask final : public Task {
+ public:
+  PushTTask();
+
+  std::string_view name() const override { return "pusht"; }
+  int action_dim() const override { return 2; }
+  Eigen::VectorXf action_low() const override { return Eigen::VectorXf::Constant(2, -1.0f); }
+  Eigen::VectorXf action_high() const override { return Eigen::VectorXf::Constant(2, 1.0f); }
+
+  // Agent x, y uniform in [50, 450], block x, y in [100, 400], angle in [-pi, pi),
+  // agent at rest; redrawn (deterministically) while the agent overlaps the block.
+  void Reset(uint64_t seed) override;
+  TaskState GetState() const override { return TaskState(state_.begin(), state_.end()); }
+  // Needs kStateSize finite values; the angle is taken as given (not wrapped).
+  Status SetState(const TaskState& state) override;
+  // Non-finite action components count as 0; the rest are clipped to [-1, 1].
+  void Step(const float* action) override;
+  Status Render(int size, Image* out) override;
+  bool IsSuccess(const TaskState& goal) const override;
+  double Distance(const TaskState& goal) const override;
+  std::vector<float> ObservationState() const override;
+  std::unique_ptr<Task> Clone() const override;
+
+  // Render() plus the goal pose's T outline in green (debugging and docs only;
+  // never an observation).
+  Status RenderDebug(int size, Image* out, const pusht::BlockPose& goal = pusht::kGoalPose) const;
+
+  pusht::BlockPose block_pose() const { return {state_[pusht::kBlockX], state_[pusht::kBlockY], state_[pusht::kBlockAngle]}; }
+
+ private:
+  // Draws the scene (and optionally a goal outline) at size x size.
+  Status Draw(int size, const pusht::BlockPose* goal, Image* out) const;
+
+  std::array<double, pusht::kStateSize> state_{};
+};
+
+}  // namespace prism
