@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(prism VERSION 0.1.0 LANGUAGES CXX)
+project(prism VERSION 0.1.0 LANGUAGES C CXX)
 
 # Release by default: the planner's speed targets assume optimised builds.
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)

@@ -8,6 +8,8 @@ namespace prism::cli {
 
 void RegisterDemo(CLI::App& app);   // prism demo
 void RegisterBench(CLI::App& app);  // prism bench plan
+void RegisterCollect(CLI::App& app);  // prism collect
+void RegisterEval(CLI::App& app);     // prism eval
 
 int ExitCode();
 void SetExitCode(int code);

@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("prism 0.1.0 (") + PRISM_GIT_COMMIT + ")");
   prism::cli::RegisterDemo(app);
   prism::cli::RegisterBench(app);
+  prism::cli::RegisterCollect(app);
+  prism::cli::RegisterEval(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

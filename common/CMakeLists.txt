@@ -3,6 +3,7 @@
 add_library(prism_common STATIC
   util/status.cc
   util/random.cc
+  util/progress.cc
   planning/planner_config.cc
   planning/method.cc
   planning/gaussian_sampler.cc
@@ -23,3 +24,17 @@ add_library(prism_common STATIC
 target_include_directories(prism_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(prism_common PUBLIC prism_eigen nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(prism_common PUBLIC PRISM_GIT_COMMIT="${PRISM_GIT_COMMIT}")
+
+# HDF5 episode datasets (read by evaluation and training, written by collection).
+find_package(HDF5 REQUIRED COMPONENTS C)
+add_library(prism_dataset STATIC dataset/episode_dataset.cc dataset/collect.cc)
+target_link_libraries(prism_dataset PUBLIC prism_tasks hdf5::hdf5)
+
+# Policies over tasks and the evaluation protocol (episode runner).
+add_library(prism_evaluation STATIC
+  policy/latent_policy.cc
+  policy/oracle_policy.cc
+  evaluation/protocol.cc
+  evaluation/evaluation.cc
+)
+target_link_libraries(prism_evaluation PUBLIC prism_dataset prism_tasks)

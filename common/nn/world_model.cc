@@ -153,6 +153,15 @@ StatusOr<WorldModel> WorldModel::Load(const std::string& path) {
   WorldModel m(*config);
   PRISM_RETURN_IF_ERROR(LoadParams(file, m.Params()));
   m.SplitFirstLayer();
+  if (file.metadata().count("scaler")) {
+    PRISM_ASSIGN_OR_RETURN(nlohmann::json sj, MetadataJson(file, "scaler"));
+    auto scaler = ActionScaler::FromJson(sj);
+    if (!scaler.ok()) return scaler.status().WithContext("'" + path + "'");
+    if (scaler->dim() != config->action_dim)
+      return InvalidArgument("'" + path + "': scaler has " + std::to_string(scaler->dim()) + " dims, action_dim is " +
+                             std::to_string(config->action_dim));
+    m.scaler_ = *scaler;
+  }
   return m;
 }
 
@@ -160,6 +169,7 @@ Status WorldModel::Save(const std::string& path, const std::map<std::string, std
   std::map<std::string, std::string> meta = metadata;
   meta["config"] = config_.ToJson().dump();
   meta["format"] = "prism-world-model-v1";
+  if (scaler_) meta["scaler"] = scaler_->ToJson().dump();
   return SaveParams(path, const_cast<WorldModel*>(this)->Params(), meta);
 }
 

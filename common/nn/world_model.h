@@ -15,11 +15,13 @@
 
 #include <map>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "common/nn/layers.h"
+#include "common/planning/action_scaler.h"
 #include "common/util/image.h"
 #include "common/util/status.h"
 
@@ -91,6 +93,10 @@ class WorldModel {
 
   std::vector<ParamRef> Params();
 
+  // The action StandardScaler the model was trained with (metadata "scaler"), if stored.
+  const std::optional<ActionScaler>& scaler() const { return scaler_; }
+  void set_scaler(ActionScaler s) { scaler_ = std::move(s); }
+
  private:
   explicit WorldModel(const WorldModelConfig& config);
   void SplitFirstLayer();  // caches the history / action column blocks of the first predictor layer
@@ -107,6 +113,7 @@ class WorldModel {
   std::vector<LayerNorm> pred_norm_;
   Linear pred_out_;
   RowMatrixXf first_hist_, first_act_;  // pred_fc_[0].weight split into [history | action] columns
+  std::optional<ActionScaler> scaler_;
 };
 
 }  // namespace prism

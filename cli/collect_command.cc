@@ -1,0 +1,66 @@
+// prism collect: expert episodes -> HDF5 (see common/dataset/collect.h).
+#include <atomic>
+#include <csignal>
+#include <iostream>
+
+#include "cli/commands.h"
+#include "common/dataset/collect.h"
+
+namespace prism::cli {
+namespace {
+
+std::atomic<bool> g_cancel{false};
+void OnSignal(int) { g_cancel = true; }
+
+struct CollectArgs {
+  CollectOptions o;
+  bool json = false;
+  bool quiet = false;
+};
+
+int RunCollect(CollectArgs a) {
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  a.o.cancel = &g_cancel;
+  a.o.progress = !a.quiet;
+  auto s = Collect(a.o);
+  if (!s.ok()) {
+    std::cerr << "prism collect: " << s.status().ToString() << "\n";
+    return g_cancel ? 130 : 1;
+  }
+  nlohmann::json j = s->ToJson();
+  j["task"] = a.o.task;
+  j["seed"] = a.o.seed;
+  j["out"] = a.o.out;
+  j["image_size"] = a.o.image_size;
+  j["workers"] = a.o.workers;
+  if (a.json) {
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::printf("%s: %d episodes, %lld frames, expert success %.1f%%, %.2f s per episode -> %s\n", a.o.task.c_str(),
+                s->episodes, static_cast<long long>(s->frames), 100 * s->expert_success_rate, s->seconds_per_episode,
+                a.o.out.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+void RegisterCollect(CLI::App& app) {
+  auto a = std::make_shared<CollectArgs>();
+  CLI::App* cmd = app.add_subcommand("collect", "Run a task's scripted expert and write the episodes to an HDF5 dataset");
+  cmd->add_option("--task", a->o.task, "pusht or cube")->required();
+  cmd->add_option("--episodes", a->o.episodes, "episodes to collect")->required()->check(CLI::Range(1, 10000000));
+  cmd->add_option("--seed", a->o.seed, "dataset seed (episode e depends only on seed and e)")->required();
+  cmd->add_option("--out", a->o.out, "output file (.h5); written as <out>.tmp and renamed when complete")->required();
+  cmd->add_option("--image-size", a->o.image_size, "observation size P (P x P RGB)")->check(CLI::Range(8, 1024));
+  cmd->add_option("--workers", a->o.workers, "episodes collected in parallel (the file is the same for any value)")
+      ->check(CLI::Range(1, 256));
+  cmd->add_option("--max-steps", a->o.max_steps, "step limit per episode (default: pusht 300, cube 200)")->check(CLI::Range(1, 100000));
+  cmd->add_option("--noise", a->o.action_noise, "expert action noise std (default: pusht 0, cube 0.1)")->check(CLI::Range(0.0, 10.0));
+  cmd->add_flag("--json", a->json, "print a JSON summary on stdout");
+  cmd->add_flag("--quiet", a->quiet, "no progress bar");
+  cmd->callback([a] { SetExitCode(RunCollect(*a)); });
+}
+
+}  // namespace prism::cli

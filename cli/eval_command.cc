@@ -1,0 +1,104 @@
+// prism eval: run evaluation episodes in-process (see common/evaluation/evaluation.h).
+#include <iostream>
+
+#include "cli/commands.h"
+#include "common/evaluation/evaluation.h"
+
+namespace prism::cli {
+namespace {
+
+struct EvalArgs {
+  std::string task, method = "prism_mppi", models, data, planner_json, protocol_json;
+  int k = 128, episodes = 50, first = 0, threads = 1;
+  uint64_t seed = 0;
+  double s = -1;
+  bool json = false, quiet = false;
+};
+
+int Fail(const std::string& msg, int code = 2) {
+  std::cerr << "prism eval: " << msg << "\n";
+  return code;
+}
+
+int RunEval(const EvalArgs& a) {
+  EvalOptions o;
+  o.task = a.task;
+  auto m = ParseMethod(a.method);
+  if (!m.ok()) return Fail(m.status().message());
+  o.method = *m;
+  if (!a.planner_json.empty()) {
+    auto j = nlohmann::json::parse(a.planner_json, nullptr, false);
+    if (j.is_discarded()) return Fail("--planner is not valid JSON");
+    if (Status st = o.planner.ApplyJson(j); !st.ok()) return Fail(st.message());
+  }
+  if (!a.protocol_json.empty()) {
+    auto j = nlohmann::json::parse(a.protocol_json, nullptr, false);
+    if (j.is_discarded()) return Fail("--protocol is not valid JSON");
+    if (Status st = o.protocol.ApplyJson(j); !st.ok()) return Fail(st.message());
+  }
+  o.planner.samples = a.k;
+  if (a.s > 0) o.planner.prior_scale = static_cast<float>(a.s);
+  o.seed = a.seed;
+  o.episodes = a.episodes;
+  o.first_episode = a.first;
+  o.threads = a.threads;
+  o.progress = !a.quiet;
+  const std::string data_path = a.data.empty() ? "data/" + a.task + "-eval.h5" : a.data;
+  auto data = EpisodeDataset::Open(data_path);
+  if (!data.ok())
+    return Fail(data.status().message() + "\n  make one with: prism collect --task " + a.task +
+                    " --episodes 200 --seed 1000 --out " + data_path,
+                1);
+  ModelBundle models;
+  if (o.method != Method::kOracleMppi) {
+    const std::string dir = a.models.empty() ? "models/" + a.task : a.models;
+    auto b = ModelBundle::Load(dir, MethodUsesPrior(o.method));
+    if (!b.ok()) return Fail(b.status().ToString(), 1);
+    models = *b;
+  }
+  auto r = RunEvaluation(o, **data, models);
+  if (!r.ok()) return Fail(r.status().ToString(), 1);
+  nlohmann::json j = r->ToJson();
+  j["task"] = a.task;
+  j["method"] = a.method;
+  j["K"] = o.planner.samples;
+  j["s"] = o.planner.prior_scale;
+  j["seed"] = o.seed;
+  j["first_episode"] = o.first_episode;
+  j["data"] = data_path;
+  j["planner"] = o.planner.ToJson();
+  j["protocol"] = o.protocol.ToJson();
+  j["threads"] = o.threads;
+  if (a.json) {
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::printf("%s %s K=%d seed=%llu: success %.1f%% over %d episodes, %.1f ms per plan call, %.1f s\n",
+                a.task.c_str(), a.method.c_str(), o.planner.samples, static_cast<unsigned long long>(o.seed),
+                100 * r->success_rate, o.episodes, r->ms_per_plan_mean, r->seconds);
+  }
+  return 0;
+}
+
+}  // namespace
+
+void RegisterEval(CLI::App& app) {
+  auto a = std::make_shared<EvalArgs>();
+  CLI::App* cmd = app.add_subcommand("eval", "Run evaluation episodes of one method in-process and report success");
+  cmd->add_option("--task", a->task, "pusht or cube")->required();
+  cmd->add_option("--method", a->method, "bc, mppi, mppi_warm, prism_mppi, prism_cem, cem, oracle_mppi");
+  cmd->add_option("--K", a->k, "candidates per iteration")->check(CLI::Range(1, 1 << 20));
+  cmd->add_option("--seed", a->seed, "evaluation seed: picks the start/goal pairs and the planner's noise");
+  cmd->add_option("--episodes", a->episodes, "episodes of this seed")->check(CLI::Range(1, 100000));
+  cmd->add_option("--first-episode", a->first, "index of the first episode (to split a seed into batches)")->check(CLI::Range(0, 100000));
+  cmd->add_option("--models", a->models, "directory with wm.safetensors and prior.safetensors (default models/<task>)");
+  cmd->add_option("--data", a->data, "evaluation set (default data/<task>-eval.h5)");
+  cmd->add_option("--s", a->s, "prior scale s (default 1)")->check(CLI::PositiveNumber);
+  cmd->add_option("--planner", a->planner_json, "planner overrides as JSON, e.g. '{\"iterations\": 10}'");
+  cmd->add_option("--protocol", a->protocol_json, "protocol overrides as JSON: goal_offset, budget");
+  cmd->add_option("--threads", a->threads, "episodes in parallel (results do not depend on it)")->check(CLI::Range(1, 256));
+  cmd->add_flag("--json", a->json, "print JSON with per-episode records");
+  cmd->add_flag("--quiet", a->quiet, "no progress bar");
+  cmd->callback([a] { SetExitCode(RunEval(*a)); });
+}
+
+}  // namespace prism::cli

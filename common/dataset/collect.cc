@@ -1,0 +1,156 @@
+#include "common/dataset/collect.h"
+
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "common/util/progress.h"
+#include "common/util/random.h"
+
+namespace prism {
+
+nlohmann::json CollectSummary::ToJson() const {
+  return {{"episodes", episodes},
+          {"frames", frames},
+          {"expert_success_rate", expert_success_rate},
+          {"seconds", seconds},
+          {"seconds_per_episode", seconds_per_episode}};
+}
+
+int DefaultMaxSteps(const std::string& task) { return task == "cube" ? 200 : 300; }
+double DefaultActionNoise(const std::string& task) { return task == "cube" ? 0.1 : 0.0; }
+
+Status CollectEpisode(Task& task, Expert& expert, uint64_t seed, int episode, int image_size, int max_steps,
+                      Episode* out) {
+  const int a = task.action_dim();
+  task.Reset(DeriveKey({seed, static_cast<uint64_t>(episode), 0}));
+  expert.Begin(task, DeriveKey({seed, static_cast<uint64_t>(episode), 1}));
+  *out = Episode();
+  out->image_size = image_size;
+  Image img;
+  std::vector<float> action(a);
+  auto record = [&](bool last) -> Status {
+    PRISM_RETURN_IF_ERROR(task.Render(image_size, &img));
+    out->pixels.insert(out->pixels.end(), img.rgb.begin(), img.rgb.end());
+    const std::vector<float> s = task.ObservationState();
+    out->states.insert(out->states.end(), s.begin(), s.end());
+    const TaskState sim = task.GetState();
+    out->sim_states.insert(out->sim_states.end(), sim.begin(), sim.end());
+    if (last) out->actions.insert(out->actions.end(), a, NAN);
+    ++out->frames;
+    return Status::Ok();
+  };
+  for (int t = 0; t < max_steps; ++t) {
+    const bool more = expert.Act(task, action.data());
+    if (!more) break;
+    PRISM_RETURN_IF_ERROR(record(false));
+    out->actions.insert(out->actions.end(), action.begin(), action.end());
+    task.Step(action.data());
+  }
+  PRISM_RETURN_IF_ERROR(record(true));  // the final frame, whose action is NaN
+  out->expert_success = expert.Succeeded(task);
+  return Status::Ok();
+}
+
+StatusOr<CollectSummary> Collect(const CollectOptions& o) {
+  if (o.episodes < 1) return InvalidArgument("collect: --episodes must be >= 1");
+  if (o.image_size < 8 || o.image_size > 1024) return InvalidArgument("collect: --image-size must be in [8, 1024]");
+  if (o.workers < 1) return InvalidArgument("collect: --workers must be >= 1");
+  if (o.out.empty()) return InvalidArgument("collect: --out is required");
+  PRISM_ASSIGN_OR_RETURN(auto probe, MakeTask(o.task));
+  const int max_steps = o.max_steps > 0 ? o.max_steps : DefaultMaxSteps(o.task);
+  ExpertOptions eo;
+  eo.action_noise = o.action_noise >= 0 ? o.action_noise : DefaultActionNoise(o.task);
+  probe->Reset(0);
+  PRISM_ASSIGN_OR_RETURN(auto writer, EpisodeWriter::Create(o.out, o.image_size, probe->action_dim(),
+                                                            static_cast<int>(probe->ObservationState().size()),
+                                                            static_cast<int>(probe->GetState().size())));
+  const auto t0 = std::chrono::steady_clock::now();
+  std::mutex mu;
+  std::condition_variable cv;
+  std::map<int, Episode> done;  // finished, not yet written (out of order)
+  Status worker_error;
+  std::atomic<int> next{0};
+  std::atomic<bool> stop{false};
+  const int threads = std::min(o.workers, o.episodes);
+  std::vector<std::thread> pool;
+  for (int w = 0; w < threads; ++w) {
+    pool.emplace_back([&] {
+      auto task = MakeTask(o.task);
+      auto expert = MakeExpert(o.task, eo);
+      Status st = !task.ok() ? task.status() : !expert.ok() ? expert.status() : Status::Ok();
+      for (int e = next.fetch_add(1); st.ok() && e < o.episodes && !stop; e = next.fetch_add(1)) {
+        // Bound the out-of-order window so memory stays small whatever the worker count.
+        {
+          std::unique_lock lock(mu);
+          cv.wait(lock, [&] { return stop || static_cast<int>(done.size()) < 4 * threads; });
+        }
+        Episode ep;
+        st = CollectEpisode(**task, **expert, o.seed, e, o.image_size, max_steps, &ep);
+        if (!st.ok()) break;
+        std::lock_guard lock(mu);
+        done.emplace(e, std::move(ep));
+        cv.notify_all();
+      }
+      if (!st.ok()) {
+        std::lock_guard lock(mu);
+        if (worker_error.ok()) worker_error = st;
+        stop = true;
+        cv.notify_all();
+      }
+    });
+  }
+  ProgressBar bar("collect " + o.task, o.episodes, o.progress);
+  int written = 0, successes = 0;
+  Status st;
+  while (written < o.episodes) {
+    Episode ep;
+    {
+      std::unique_lock lock(mu);
+      cv.wait_for(lock, std::chrono::milliseconds(200), [&] { return stop || done.count(written); });
+      if (o.cancel && o.cancel->load()) stop = true;
+      if (stop && !done.count(written)) break;
+      if (!done.count(written)) continue;
+      ep = std::move(done.at(written));
+      done.erase(written);
+      cv.notify_all();
+    }
+    st = writer->Append(ep);
+    if (!st.ok()) break;
+    successes += ep.expert_success;
+    ++written;
+    bar.Update(written, "success " + std::to_string(successes) + "/" + std::to_string(written));
+  }
+  {
+    std::lock_guard lock(mu);
+    stop = true;
+    cv.notify_all();
+  }
+  for (auto& t : pool) t.join();
+  if (!worker_error.ok()) return worker_error;
+  PRISM_RETURN_IF_ERROR(st);
+  if (written < o.episodes) return Status(StatusCode::kUnavailable, "collect interrupted after " + std::to_string(written) + " episodes; no file written");
+
+  CollectSummary s;
+  s.episodes = written;
+  s.frames = writer->frames();
+  s.expert_success_rate = static_cast<double>(successes) / written;
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.seconds_per_episode = s.seconds / written * threads;
+  nlohmann::json attrs = {{"task", o.task},
+                          {"seed", static_cast<int64_t>(o.seed)},
+                          {"expert_success_rate", s.expert_success_rate},
+                          {"expert_action_noise", eo.action_noise},
+                          {"max_steps", max_steps},
+                          {"action_dim", probe->action_dim()},
+                          {"git_commit", PRISM_GIT_COMMIT},
+                          {"collect_seconds", s.seconds}};
+  PRISM_RETURN_IF_ERROR(writer->Finish(attrs));
+  bar.Finish("expert success " + std::to_string(successes) + "/" + std::to_string(written));
+  return s;
+}
+
+}  // namespace prism

@@ -1,0 +1,155 @@
+#include "common/evaluation/evaluation.h"
+
+#include <chrono>
+#include <mutex>
+
+#include "common/policy/latent_policy.h"
+#include "common/policy/oracle_policy.h"
+#include "common/util/progress.h"
+#include "common/util/random.h"
+#include "common/util/thread_pool.h"
+
+namespace prism {
+
+nlohmann::json EpisodeRecord::ToJson() const {
+  return {{"episode", episode},
+          {"start_row", start_row},
+          {"goal_row", goal_row},
+          {"success", success},
+          {"steps_to_success", steps_to_success < 0 ? nlohmann::json(nullptr) : nlohmann::json(steps_to_success)},
+          {"steps", steps},
+          {"final_distance", final_distance},
+          {"plan_calls", plan_calls},
+          {"ms_per_plan", plan_calls ? plan_ms_total / plan_calls : 0.0},
+          {"prior_ms_per_plan", plan_calls ? prior_ms_total / plan_calls : 0.0}};
+}
+
+Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const StartGoal& sg,
+                  const EvalProtocol& protocol, uint64_t episode_key, EpisodeRecord* out) {
+  out->start_row = sg.start_row;
+  out->goal_row = sg.goal_row;
+  task.Reset(DeriveKey({episode_key, 0x7E5E7}));
+  EpisodeGoal goal;
+  goal.state = data.SimState(sg.goal_row);
+  const int size = policy.image_size();
+  if (size > 0) {
+    PRISM_RETURN_IF_ERROR(task.SetState(goal.state).WithContext("goal state of row " + std::to_string(sg.goal_row)));
+    PRISM_RETURN_IF_ERROR(task.Render(size, &goal.image));
+  }
+  PRISM_RETURN_IF_ERROR(task.SetState(data.SimState(sg.start_row)).WithContext("start state of row " + std::to_string(sg.start_row)));
+  PRISM_RETURN_IF_ERROR(policy.Begin(goal, episode_key));
+  Eigen::MatrixXf actions;
+  Eigen::Index next = 0;
+  Image obs;
+  const int every = std::max(1, policy.observe_every());
+  for (int t = 0; t < protocol.budget; ++t) {
+    if (size > 0 && t % every == 0) {
+      PRISM_RETURN_IF_ERROR(task.Render(size, &obs));
+      PRISM_RETURN_IF_ERROR(policy.Observe(obs));
+    }
+    if (next >= actions.cols()) {
+      ActStats stats;
+      PRISM_RETURN_IF_ERROR(policy.Act(task, out->plan_calls, &actions, &stats));
+      if (actions.cols() == 0 || actions.rows() != task.action_dim())
+        return Internal("policy returned an empty or malformed action chunk");
+      ++out->plan_calls;
+      out->plan_ms_total += stats.plan_ms;
+      out->prior_ms_total += stats.prior_ms;
+      next = 0;
+    }
+    task.Step(actions.col(next++).data());
+    out->steps = t + 1;
+    if (task.IsSuccess(goal.state)) {
+      out->success = true;
+      out->steps_to_success = t + 1;
+      break;
+    }
+  }
+  out->final_distance = task.Distance(goal.state);
+  return Status::Ok();
+}
+
+StatusOr<ModelBundle> ModelBundle::Load(const std::string& dir, bool need_prior) {
+  ModelBundle b;
+  PRISM_ASSIGN_OR_RETURN(WorldModel wm, WorldModel::Load(dir + "/wm.safetensors"));
+  b.world_model = std::make_shared<const WorldModel>(std::move(wm));
+  if (need_prior) {
+    PRISM_ASSIGN_OR_RETURN(PriorHead p, PriorHead::Load(dir + "/prior.safetensors"));
+    b.prior = std::make_shared<const PriorHead>(std::move(p));
+  }
+  return b;
+}
+
+StatusOr<std::unique_ptr<Policy>> MakePolicy(Method method, const PlannerConfig& config, const ModelBundle& models,
+                                             const Task& task, const ActionScaler& dataset_scaler) {
+  if (method == Method::kOracleMppi) {
+    PRISM_ASSIGN_OR_RETURN(auto p, OraclePolicy::Create(config, task, dataset_scaler));
+    return std::unique_ptr<Policy>(std::move(p));
+  }
+  if (!models.world_model) return FailedPrecondition("method '" + std::string(MethodName(method)) + "' needs models (--models DIR)");
+  if (models.world_model->config().action_dim != task.action_dim())
+    return InvalidArgument("world model has action_dim " + std::to_string(models.world_model->config().action_dim) +
+                           ", task '" + std::string(task.name()) + "' has " + std::to_string(task.action_dim()));
+  PRISM_ASSIGN_OR_RETURN(auto p, LatentPolicy::Create(method, config, models.world_model.get(),
+                                                      MethodUsesPrior(method) ? models.prior.get() : nullptr));
+  return std::unique_ptr<Policy>(std::move(p));
+}
+
+nlohmann::json EvalResult::ToJson() const {
+  nlohmann::json eps = nlohmann::json::array();
+  for (const auto& r : records) eps.push_back(r.ToJson());
+  return {{"success_rate", success_rate}, {"ms_per_plan_mean", ms_per_plan_mean}, {"seconds", seconds}, {"episodes", eps}};
+}
+
+StatusOr<EvalResult> RunEvaluation(const EvalOptions& o, const EpisodeDataset& data, const ModelBundle& models) {
+  PRISM_RETURN_IF_ERROR(o.planner.Validate());
+  if (o.episodes < 1) return InvalidArgument("eval: episodes must be >= 1");
+  if (o.first_episode < 0) return InvalidArgument("eval: first_episode must be >= 0");
+  if (!data.task().empty() && data.task() != o.task)
+    return InvalidArgument("evaluation set '" + data.path() + "' was collected for task '" + data.task() + "', not '" + o.task + "'");
+  PRISM_ASSIGN_OR_RETURN(std::vector<StartGoal> all, ChooseStartGoals(data, o.protocol, o.seed, o.first_episode + o.episodes));
+  PRISM_ASSIGN_OR_RETURN(ActionScaler scaler, ActionScaler::Fit(data.actions()));
+  const int threads = std::max(1, std::min(o.threads, o.episodes));
+  std::vector<std::unique_ptr<Task>> tasks;
+  std::vector<std::unique_ptr<Policy>> policies;
+  for (int w = 0; w < threads; ++w) {
+    PRISM_ASSIGN_OR_RETURN(auto t, o.make_task ? o.make_task() : MakeTask(o.task));
+    PRISM_ASSIGN_OR_RETURN(auto p, MakePolicy(o.method, o.planner, models, *t, scaler));
+    tasks.push_back(std::move(t));
+    policies.push_back(std::move(p));
+  }
+  EvalResult result;
+  result.records.resize(o.episodes);
+  std::vector<Status> errors(o.episodes);
+  const auto t0 = std::chrono::steady_clock::now();
+  ProgressBar bar("eval " + o.task + " " + std::string(MethodName(o.method)), o.episodes, o.progress);
+  std::mutex mu;
+  int finished = 0, successes = 0;
+  ParallelFor(o.episodes, threads, [&](int i, int w) {
+    const int episode = o.first_episode + i;
+    EpisodeRecord& r = result.records[i];
+    r.episode = episode;
+    errors[i] = RunEpisode(*tasks[w], *policies[w], data, all[episode], o.protocol,
+                           DeriveKey({o.seed, static_cast<uint64_t>(episode)}), &r);
+    std::lock_guard lock(mu);
+    ++finished;
+    successes += r.success;
+    bar.Update(finished, "success " + std::to_string(successes) + "/" + std::to_string(finished));
+  });
+  for (int i = 0; i < o.episodes; ++i)
+    if (!errors[i].ok()) return errors[i].WithContext("episode " + std::to_string(o.first_episode + i));
+  int ok = 0, calls = 0;
+  double ms = 0;
+  for (const auto& r : result.records) {
+    ok += r.success;
+    calls += r.plan_calls;
+    ms += r.plan_ms_total;
+  }
+  result.success_rate = static_cast<double>(ok) / o.episodes;
+  result.ms_per_plan_mean = calls ? ms / calls : 0;
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  bar.Finish("success rate " + std::to_string(result.success_rate));
+  return result;
+}
+
+}  // namespace prism

@@ -1,0 +1,84 @@
+// Running evaluation episodes: the episode runner and a parallel driver.
+//
+// RunEpisode follows protocol.h exactly: reset, set the start state, render the
+// goal image from the goal state, then loop until the budget: observe every
+// B steps, ask the policy for actions when its last plan is used up, step, test
+// success (latched; the episode ends at the first success).
+// RunEvaluation runs episodes [first_episode, first_episode + episodes) of one
+// seed on `threads` threads; records are identical for any thread count because
+// episode i depends only on (seed, i).
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "common/dataset/episode_dataset.h"
+#include "common/evaluation/protocol.h"
+#include "common/nn/prior_head.h"
+#include "common/nn/world_model.h"
+#include "common/planning/method.h"
+#include "common/planning/planner_config.h"
+#include "common/policy/policy.h"
+
+namespace prism {
+
+struct EpisodeRecord {
+  int episode = 0;          // index within the seed's episode list
+  int64_t start_row = 0;    // evaluation-set rows of the start and goal frames
+  int64_t goal_row = 0;
+  bool success = false;
+  int steps_to_success = -1;  // env steps until the first success, -1 if none
+  int steps = 0;              // env steps executed
+  double final_distance = 0;  // Task::Distance to the goal at the end
+  int plan_calls = 0;
+  double plan_ms_total = 0;   // time inside Policy::Act
+  double prior_ms_total = 0;
+  nlohmann::json ToJson() const;
+};
+
+Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const StartGoal& sg,
+                  const EvalProtocol& protocol, uint64_t episode_key, EpisodeRecord* out);
+
+// Loaded, read-only models shared by all threads.
+struct ModelBundle {
+  std::shared_ptr<const WorldModel> world_model;
+  std::shared_ptr<const PriorHead> prior;
+  // Loads <dir>/wm.safetensors and, when `need_prior`, <dir>/prior.safetensors.
+  static StatusOr<ModelBundle> Load(const std::string& dir, bool need_prior);
+};
+
+struct EvalOptions {
+  std::string task;
+  Method method = Method::kPrismMppi;
+  PlannerConfig planner;
+  EvalProtocol protocol;
+  uint64_t seed = 0;
+  int first_episode = 0;
+  int episodes = 50;
+  int threads = 1;
+  bool progress = false;
+  // Makes each thread's task; defaults to the registry's MakeTask(task). Tests inject fakes here.
+  std::function<StatusOr<std::unique_ptr<Task>>()> make_task;
+};
+
+struct EvalResult {
+  std::vector<EpisodeRecord> records;
+  double success_rate = 0;
+  double ms_per_plan_mean = 0;
+  double seconds = 0;
+  nlohmann::json ToJson() const;
+};
+
+// `models` may be empty for oracle_mppi. The oracle's action scaler is fitted on
+// the evaluation set's actions.
+StatusOr<EvalResult> RunEvaluation(const EvalOptions& options, const EpisodeDataset& data, const ModelBundle& models);
+
+// A fresh policy for one thread.
+StatusOr<std::unique_ptr<Policy>> MakePolicy(Method method, const PlannerConfig& config, const ModelBundle& models,
+                                             const Task& task, const ActionScaler& dataset_scaler);
+
+}  // namespace prism

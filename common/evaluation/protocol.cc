@@ -1,0 +1,47 @@
+#include "common/evaluation/protocol.h"
+
+#include <numeric>
+
+#include "common/util/random.h"
+
+namespace prism {
+
+Status EvalProtocol::ApplyJson(const nlohmann::json& j) {
+  if (!j.is_object()) return InvalidArgument("protocol must be a JSON object");
+  EvalProtocol p = *this;
+  for (const auto& [k, v] : j.items()) {
+    if (k != "goal_offset" && k != "budget")
+      return InvalidArgument("unknown protocol field '" + k + "' (known: goal_offset, budget)");
+    if (!v.is_number_integer() || v.get<int64_t>() < 1 || v.get<int64_t>() > 100000)
+      return InvalidArgument("protocol." + k + " must be an integer in [1, 100000]");
+    (k == "goal_offset" ? p.goal_offset : p.budget) = v.get<int>();
+  }
+  *this = p;
+  return Status::Ok();
+}
+
+StatusOr<std::vector<StartGoal>> ChooseStartGoals(const EpisodeDataset& data, const EvalProtocol& protocol,
+                                                  uint64_t seed, int count) {
+  std::vector<StartGoal> eligible;
+  for (int64_t e = 0; e < data.episodes(); ++e) {
+    const int64_t off = data.ep_offset()[e], len = data.ep_len()[e];
+    for (int64_t step = 0; step <= len - protocol.goal_offset - 1; ++step)
+      eligible.push_back({off + step, off + step + protocol.goal_offset, e});
+  }
+  if (count < 0 || static_cast<size_t>(count) > eligible.size())
+    return InvalidArgument("evaluation set '" + data.path() + "' has " + std::to_string(eligible.size()) +
+                           " eligible start frames (goal_offset " + std::to_string(protocol.goal_offset) +
+                           "), fewer than the " + std::to_string(count) + " episodes asked for");
+  // A seeded partial Fisher-Yates shuffle: the first `count` of a full permutation.
+  const uint64_t key = DeriveKey({seed, 0x5EED});
+  std::vector<StartGoal> chosen;
+  for (int i = 0; i < count; ++i) {
+    const uint64_t n = eligible.size() - static_cast<uint64_t>(i);
+    const uint64_t j = static_cast<uint64_t>(i) + CounterBits(key, static_cast<uint64_t>(i)) % n;
+    std::swap(eligible[i], eligible[j]);
+    chosen.push_back(eligible[i]);
+  }
+  return chosen;
+}
+
+}  // namespace prism

@@ -1,0 +1,55 @@
+#include "common/policy/latent_policy.h"
+
+#include "common/util/random.h"
+
+namespace prism {
+
+LatentPolicy::LatentPolicy(std::unique_ptr<LatentPlanner> planner, const WorldModel* model, ActionScaler scaler)
+    : planner_(std::move(planner)), model_(model), scaler_(std::move(scaler)) {}
+
+StatusOr<std::unique_ptr<LatentPolicy>> LatentPolicy::Create(Method method, const PlannerConfig& config,
+                                                             const WorldModel* model, const PriorHead* prior) {
+  PRISM_ASSIGN_OR_RETURN(auto planner, LatentPlanner::Create(method, config, model, prior));
+  std::optional<ActionScaler> scaler;
+  if (prior != nullptr) scaler = prior->scaler();
+  else if (model->scaler()) scaler = *model->scaler();
+  if (!scaler)
+    return InvalidArgument("method '" + std::string(MethodName(method)) +
+                           "' needs the action scaler: the world-model file has no 'scaler' metadata and no prior was given");
+  return std::unique_ptr<LatentPolicy>(new LatentPolicy(std::move(planner), model, *scaler));
+}
+
+Status LatentPolicy::Begin(const EpisodeGoal& goal, uint64_t episode_key) {
+  episode_key_ = episode_key;
+  seen_.clear();
+  return model_->Encode(goal.image, &enc_ws_, &goal_);
+}
+
+Status LatentPolicy::Observe(const Image& observation) {
+  PRISM_RETURN_IF_ERROR(model_->Encode(observation, &enc_ws_, &z_));
+  seen_.push_back(z_);
+  while (static_cast<int>(seen_.size()) > model_->config().history) seen_.pop_front();
+  return Status::Ok();
+}
+
+Status LatentPolicy::Act(const Task& task, int call_index, Eigen::MatrixXf* actions, ActStats* stats) {
+  if (seen_.empty()) return FailedPrecondition("LatentPolicy::Act before any observation");
+  const int hist = model_->config().history, d = model_->embed_dim();
+  history_.resize(static_cast<Eigen::Index>(hist) * d);
+  const int pad = hist - static_cast<int>(seen_.size());
+  for (int h = 0; h < hist; ++h) history_.segment(static_cast<Eigen::Index>(h) * d, d) = seen_[std::max(0, h - pad)];
+  PlanCallStats ps;
+  PRISM_RETURN_IF_ERROR(planner_->Plan(history_, goal_, DeriveKey({episode_key_, static_cast<uint64_t>(call_index)}),
+                                       &plan_, &ps));
+  const PlannerConfig& c = planner_->config();
+  const int a = task.action_dim(), steps = c.ExecutedBlocks() * c.action_block;
+  *actions = Eigen::Map<const Eigen::MatrixXf>(plan_.data(), a, steps);
+  scaler_.Inverse(actions->data(), steps);
+  if (stats) {
+    stats->plan_ms = ps.plan_ms;
+    stats->prior_ms = ps.prior_ms;
+  }
+  return Status::Ok();
+}
+
+}  // namespace prism

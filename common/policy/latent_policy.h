@@ -1,0 +1,41 @@
+// LatentPolicy: a world-model method (bc, mppi, mppi_warm, prism_mppi, prism_cem,
+// cem) as a Policy. It encodes an observation every B env steps, keeps the last
+// `history` embeddings (padded with the first one at an episode's start), plans
+// with LatentPlanner, and returns the first receding_horizon blocks of the plan
+// de-normalised with the action scaler.
+#pragma once
+
+#include <deque>
+#include <memory>
+
+#include "common/nn/prior_head.h"
+#include "common/nn/world_model.h"
+#include "common/policy/latent_planner.h"
+#include "common/policy/policy.h"
+
+namespace prism {
+
+class LatentPolicy final : public Policy {
+ public:
+  // The scaler comes from the prior file when there is one, else from the world-model file.
+  static StatusOr<std::unique_ptr<LatentPolicy>> Create(Method method, const PlannerConfig& config,
+                                                        const WorldModel* model, const PriorHead* prior);
+
+  int image_size() const override { return model_->config().image_size; }
+  int observe_every() const override { return model_->config().action_block; }
+  Status Begin(const EpisodeGoal& goal, uint64_t episode_key) override;
+  Status Observe(const Image& observation) override;
+  Status Act(const Task& task, int call_index, Eigen::MatrixXf* actions, ActStats* stats) override;
+
+ private:
+  LatentPolicy(std::unique_ptr<LatentPlanner> planner, const WorldModel* model, ActionScaler scaler);
+  std::unique_ptr<LatentPlanner> planner_;
+  const WorldModel* model_;
+  ActionScaler scaler_;
+  EncoderWorkspace enc_ws_;
+  Eigen::VectorXf goal_, z_, history_, plan_;
+  std::deque<Eigen::VectorXf> seen_;
+  uint64_t episode_key_ = 0;
+};
+
+}  // namespace prism

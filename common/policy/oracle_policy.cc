@@ -1,0 +1,57 @@
+#include "common/policy/oracle_policy.h"
+
+#include <chrono>
+
+#include "common/planning/prior_fusion.h"
+#include "common/util/random.h"
+
+namespace prism {
+
+void OracleCost::Evaluate(const Eigen::Ref<const Eigen::MatrixXf>& candidates, Eigen::Ref<Eigen::VectorXf> costs) {
+  const int a = sim_->action_dim();
+  const Eigen::Index steps = candidates.rows() / a;
+  for (Eigen::Index k = 0; k < candidates.cols(); ++k) {
+    raw_ = candidates.col(k);
+    scaler_.Inverse(raw_.data(), steps);
+    if (!sim_->SetState(start_).ok()) {
+      costs[k] = NAN;
+      continue;
+    }
+    for (Eigen::Index t = 0; t < steps; ++t) sim_->Step(raw_.data() + t * a);
+    costs[k] = static_cast<float>(sim_->Distance(goal_));
+  }
+}
+
+OraclePolicy::OraclePolicy(const PlannerConfig& config, std::unique_ptr<Task> sim, ActionScaler scaler)
+    : config_(config), scaler_(scaler), cost_(std::move(sim), std::move(scaler)), planner_(config) {}
+
+StatusOr<std::unique_ptr<OraclePolicy>> OraclePolicy::Create(const PlannerConfig& config, const Task& task,
+                                                             ActionScaler scaler) {
+  PRISM_RETURN_IF_ERROR(config.Validate());
+  if (scaler.dim() != task.action_dim())
+    return InvalidArgument("oracle: scaler has " + std::to_string(scaler.dim()) + " dims, task '" +
+                           std::string(task.name()) + "' has " + std::to_string(task.action_dim()));
+  return std::unique_ptr<OraclePolicy>(new OraclePolicy(config, task.Clone(), std::move(scaler)));
+}
+
+Status OraclePolicy::Begin(const EpisodeGoal& goal, uint64_t episode_key) {
+  goal_ = goal.state;
+  episode_key_ = episode_key;
+  return Status::Ok();
+}
+
+Status OraclePolicy::Act(const Task& task, int call_index, Eigen::MatrixXf* actions, ActStats* stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int a = task.action_dim();
+  DiagonalGaussian init;
+  PRISM_RETURN_IF_ERROR(InitialDistribution(InitMode::kNone, config_, config_.PlanSize(a), nullptr, &init));
+  cost_.Bind(task.GetState(), goal_);
+  planner_.Plan(init, DeriveKey({episode_key_, static_cast<uint64_t>(call_index)}), cost_, &result_);
+  const int steps = config_.ExecutedBlocks() * config_.action_block;
+  *actions = Eigen::Map<const Eigen::MatrixXf>(result_.plan.data(), a, steps);
+  scaler_.Inverse(actions->data(), steps);
+  if (stats) stats->plan_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return Status::Ok();
+}
+
+}  // namespace prism

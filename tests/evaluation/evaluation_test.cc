@@ -1,0 +1,192 @@
+// Datasets (HDF5 round trip), the protocol's start/goal choice and the episode
+// runner, on a fake point task (no physics engine needed).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include "common/dataset/collect.h"
+#include "common/dataset/episode_dataset.h"
+#include "common/evaluation/evaluation.h"
+#include "common/evaluation/protocol.h"
+#include "tests/evaluation/fake_task.h"
+
+namespace prism {
+namespace {
+
+using testing::PointExpert;
+using testing::PointTask;
+
+std::string TempPath(const std::string& name) { return (std::filesystem::temp_directory_path() / name).string(); }
+
+// Writes `episodes` expert episodes of the point task with 10 x 10 images.
+std::string WritePointDataset(const std::string& name, int episodes, uint64_t seed) {
+  const std::string path = TempPath(name);
+  auto w = EpisodeWriter::Create(path, 10, 2, 2, 2);
+  EXPECT_TRUE(w.ok()) << w.status().ToString();
+  PointTask task;
+  PointExpert expert;
+  for (int e = 0; e < episodes; ++e) {
+    Episode ep;
+    EXPECT_TRUE(CollectEpisode(task, expert, seed, e, 10, 200, &ep).ok());
+    EXPECT_TRUE((*w)->Append(ep).ok());
+  }
+  EXPECT_TRUE((*w)->Finish({{"task", "point"}, {"seed", static_cast<int64_t>(seed)}, {"note", "test"}}).ok());
+  return path;
+}
+
+TEST(Dataset, Hdf5RoundTrip) {
+  PointTask task;
+  PointExpert expert;
+  Episode ep;
+  ASSERT_TRUE(CollectEpisode(task, expert, 7, 0, 10, 200, &ep).ok());
+  ASSERT_GT(ep.frames, 5);
+  const std::string path = TempPath("prism_point_rt.h5");
+  {
+    auto w = EpisodeWriter::Create(path, 10, 2, 2, 2);
+    ASSERT_TRUE(w.ok());
+    ASSERT_TRUE((*w)->Append(ep).ok());
+    ASSERT_TRUE((*w)->Append(ep).ok());
+    EXPECT_FALSE(std::filesystem::exists(path));  // only the .tmp exists until Finish
+    ASSERT_TRUE((*w)->Finish({{"task", "point"}, {"seed", 7}, {"expert_success_rate", 1.0}}).ok());
+  }
+  EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+  auto ds = EpisodeDataset::Open(path);
+  ASSERT_TRUE(ds.ok()) << ds.status().ToString();
+  EXPECT_EQ((*ds)->episodes(), 2);
+  EXPECT_EQ((*ds)->frames(), 2 * ep.frames);
+  EXPECT_EQ((*ds)->ep_offset()[1], ep.frames);
+  EXPECT_EQ((*ds)->ep_len()[0], ep.frames);
+  EXPECT_EQ((*ds)->image_size(), 10);
+  EXPECT_EQ((*ds)->task(), "point");
+  EXPECT_EQ((*ds)->attributes()["seed"], 7);
+  EXPECT_DOUBLE_EQ((*ds)->attributes()["expert_success_rate"].get<double>(), 1.0);
+  // Every array comes back exactly; the last action of an episode is NaN.
+  for (int t = 0; t < ep.frames; ++t) {
+    const int64_t row = ep.frames + t;
+    EXPECT_EQ((*ds)->SimState(row), TaskState(ep.sim_states.begin() + 2 * t, ep.sim_states.begin() + 2 * t + 2));
+    EXPECT_EQ((*ds)->states()(row, 1), ep.states[2 * t + 1]);
+    if (t + 1 < ep.frames) EXPECT_EQ((*ds)->actions()(row, 0), ep.actions[2 * t]);
+  }
+  EXPECT_TRUE(std::isnan((*ds)->actions()(ep.frames - 1, 0)));
+  Image img;
+  ASSERT_TRUE((*ds)->ReadImage(ep.frames + 3, &img).ok());
+  EXPECT_TRUE(std::equal(img.rgb.begin(), img.rgb.end(), ep.pixels.begin() + 3 * 300));
+  EXPECT_FALSE((*ds)->ReadPixels((*ds)->frames(), 1, img.rgb.data()).ok());
+  std::filesystem::remove(path);
+}
+
+TEST(Dataset, AbandonedWriterLeavesNoFile) {
+  const std::string path = TempPath("prism_point_abandoned.h5");
+  {
+    auto w = EpisodeWriter::Create(path, 10, 2, 2, 2);
+    ASSERT_TRUE(w.ok());
+    PointTask task;
+    PointExpert expert;
+    Episode ep;
+    ASSERT_TRUE(CollectEpisode(task, expert, 1, 0, 10, 200, &ep).ok());
+    ASSERT_TRUE((*w)->Append(ep).ok());
+  }  // destroyed without Finish: an interrupted collection
+  EXPECT_FALSE(std::filesystem::exists(path));
+  EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+}
+
+TEST(Dataset, OpenRejectsMissingAndForeignFiles) {
+  EXPECT_EQ(EpisodeDataset::Open("/nonexistent/x.h5").status().code(), StatusCode::kNotFound);
+  const std::string path = TempPath("prism_not_hdf5.h5");
+  { std::ofstream(path) << "not hdf5"; }
+  auto ds = EpisodeDataset::Open(path);
+  EXPECT_FALSE(ds.ok());
+  std::filesystem::remove(path);
+}
+
+TEST(Protocol, StartGoalChoiceIsSeededAndValid) {
+  const std::string path = WritePointDataset("prism_point_protocol.h5", 30, 3);
+  auto ds = EpisodeDataset::Open(path);
+  ASSERT_TRUE(ds.ok());
+  EvalProtocol p;
+  p.goal_offset = 5;
+  auto a = ChooseStartGoals(**ds, p, 0, 20), b = ChooseStartGoals(**ds, p, 0, 20), c = ChooseStartGoals(**ds, p, 1, 20);
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok()) << a.status().ToString();
+  int same = 0;
+  std::set<int64_t> rows;
+  for (int i = 0; i < 20; ++i) {
+    EXPECT_EQ((*a)[i].start_row, (*b)[i].start_row);
+    same += (*a)[i].start_row == (*c)[i].start_row;
+    const StartGoal& sg = (*a)[i];
+    const int64_t off = (*ds)->ep_offset()[sg.episode], len = (*ds)->ep_len()[sg.episode];
+    EXPECT_EQ(sg.goal_row, sg.start_row + 5);
+    EXPECT_GE(sg.start_row, off);
+    EXPECT_LE(sg.start_row - off, len - 5 - 1);  // the goal stays inside the episode
+    rows.insert(sg.start_row);
+  }
+  EXPECT_EQ(rows.size(), 20u);  // without replacement
+  EXPECT_LT(same, 5);           // another seed, other starts
+  // N episodes are a prefix of N + k.
+  auto longer = ChooseStartGoals(**ds, p, 0, 25);
+  for (int i = 0; i < 20; ++i) EXPECT_EQ((*longer)[i].start_row, (*a)[i].start_row);
+  EXPECT_FALSE(ChooseStartGoals(**ds, p, 0, 100000).ok());
+  std::filesystem::remove(path);
+}
+
+TEST(Evaluation, OracleSolvesThePointTaskAndRecordsAreThreadIndependent) {
+  const std::string path = WritePointDataset("prism_point_eval.h5", 20, 11);
+  auto ds = EpisodeDataset::Open(path);
+  ASSERT_TRUE(ds.ok());
+  EvalOptions o;
+  o.task = "point";
+  o.method = Method::kOracleMppi;
+  o.planner.samples = 64;
+  o.planner.iterations = 10;
+  o.protocol.goal_offset = 5;
+  o.protocol.budget = 30;
+  o.episodes = 8;
+  o.seed = 2;
+  o.make_task = []() -> StatusOr<std::unique_ptr<Task>> { return std::unique_ptr<Task>(new PointTask()); };
+  auto one = RunEvaluation(o, **ds, ModelBundle{});
+  ASSERT_TRUE(one.ok()) << one.status().ToString();
+  EXPECT_GE(one->success_rate, 0.75) << one->ToJson().dump();
+  for (const auto& r : one->records) {
+    EXPECT_GE(r.plan_calls, 1);
+    if (r.success) {
+      EXPECT_EQ(r.steps, r.steps_to_success);  // latched: the episode ends at the first success
+      EXPECT_LT(r.final_distance, 0.05);
+    }
+  }
+  o.threads = 3;
+  auto three = RunEvaluation(o, **ds, ModelBundle{});
+  ASSERT_TRUE(three.ok());
+  for (int i = 0; i < o.episodes; ++i) {
+    EXPECT_EQ(one->records[i].success, three->records[i].success);
+    EXPECT_EQ(one->records[i].steps, three->records[i].steps);
+    EXPECT_EQ(one->records[i].final_distance, three->records[i].final_distance);
+  }
+  // A batch [4, 8) of the same seed gives the same records as episodes 4..7 of the full run.
+  o.first_episode = 4;
+  o.episodes = 4;
+  auto batch = RunEvaluation(o, **ds, ModelBundle{});
+  ASSERT_TRUE(batch.ok());
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(batch->records[i].final_distance, one->records[4 + i].final_distance);
+  std::filesystem::remove(path);
+}
+
+TEST(Evaluation, WorldModelMethodsNeedModels) {
+  const std::string path = WritePointDataset("prism_point_nomodels.h5", 5, 1);
+  auto ds = EpisodeDataset::Open(path);
+  EvalOptions o;
+  o.task = "point";
+  o.method = Method::kPrismMppi;
+  o.episodes = 1;
+  o.protocol.goal_offset = 3;
+  o.make_task = []() -> StatusOr<std::unique_ptr<Task>> { return std::unique_ptr<Task>(new PointTask()); };
+  auto r = RunEvaluation(o, **ds, ModelBundle{});
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("needs models"), std::string::npos);
+  o.task = "pusht";  // the dataset says "point"
+  EXPECT_FALSE(RunEvaluation(o, **ds, ModelBundle{}).ok());
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace prism
