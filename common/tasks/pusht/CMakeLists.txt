@@ -1,2 +1,8 @@
-# PushT task (placeholder until the task lands).
-target_sources(prism_tasks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/pusht_stub.cc)
+# PushT task: Box2D physics, OpenCV rendering, a scripted push expert.
+find_package(box2d REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+target_sources(prism_tasks PRIVATE
+  ${CMAKE_CURRENT_SOURCE_DIR}/pusht_task.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/pusht_expert.cc
+)
+target_link_libraries(prism_tasks PUBLIC box2d::box2d ${OpenCV_LIBS})

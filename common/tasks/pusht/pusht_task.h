@@ -107,7 +107,8 @@ class PushTTask final : public Task {
   Eigen::VectorXf action_high() const override { return Eigen::VectorXf::Constant(2, 1.0f); }
 
   // Agent x, y uniform in [50, 450], block x, y in [100, 400], angle in [-pi, pi),
-  // agent at rest; redrawn (deterministically) while the agent overlaps the block.
+  // agent at rest; redrawn (deterministically) while the agent overlaps the block
+  // or the T overlaps a wall.
   void Reset(uint64_t seed) override;
   TaskState GetState() const override { return TaskState(state_.begin(), state_.end()); }
   // Needs kStateSize finite values; the angle is taken as given (not wrapped).
@@ -131,6 +132,13 @@ class PushTTask final : public Task {
   Status Draw(int size, const pusht::BlockPose* goal, Image* out) const;
 
   std::array<double, pusht::kStateSize> state_{};
+  // Storage for the per-step Box2D world (rebuilt from state_ at every Step;
+  // never state). Kept to reuse its ~100 KB between steps.
+  struct Physics;
+  struct PhysicsDeleter {
+    void operator()(Physics* p) const;
+  };
+  std::unique_ptr<Physics, PhysicsDeleter> physics_;
 };
 
 }  // namespace prism
