@@ -1,0 +1,51 @@
+// CubeRenderer: MuJoCo's own renderer (mjv_updateScene + mjr_render + mjr_readPixels)
+// into its offscreen framebuffer, on a headless GL context (offscreen_gl.h).
+//
+// It draws from a private mjData that receives only qpos, so rendering never touches
+// the simulation's data: the same state gives the same bytes, and rendering or not
+// leaves trajectories unchanged. Shadows, reflections and the skybox are off; the
+// picture is the scene's fixed camera "front". One renderer per task instance: its GL
+// context is made current for each Render() and released after, so the instance may
+// be used from any thread (one at a time).
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+
+#include "common/tasks/cube/cube_model.h"
+#include "common/tasks/cube/offscreen_gl.h"
+#include "common/util/image.h"
+#include "common/util/status.h"
+
+namespace prism {
+
+class CubeRenderer {
+ public:
+  // A GL context and MuJoCo render context for the model. Unavailable when no GL
+  // context can be made (the message says what failed), Internal if MuJoCo rejects it.
+  static StatusOr<std::unique_ptr<CubeRenderer>> Create(std::shared_ptr<const CubeModel> model);
+  ~CubeRenderer();
+  CubeRenderer(const CubeRenderer&) = delete;
+  CubeRenderer& operator=(const CubeRenderer&) = delete;
+
+  // Renders the configuration `qpos` (model->nq values) as size x size RGB, row 0 at
+  // the top. InvalidArgument unless 1 <= size <= CubeModel::kMaxRenderSize.
+  Status Render(const double* qpos, int size, Image* out);
+
+ private:
+  explicit CubeRenderer(std::shared_ptr<const CubeModel> model);
+
+  std::shared_ptr<const CubeModel> cm_;
+  std::unique_ptr<OffscreenGl> gl_;
+  mjData* data_ = nullptr;
+  mjvScene scene_;
+  mjvOption option_;
+  mjvCamera camera_;
+  mjrContext context_;
+  bool context_made_ = false;
+  std::vector<unsigned char> bottom_up_;  // mjr_readPixels' row order
+};
+
+}  // namespace prism
