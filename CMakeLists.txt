@@ -14,6 +14,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(PRISM_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
 option(PRISM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PRISM_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+option(PRISM_WITH_TRAINING "Build the libtorch trainers (prism train-wm / train-prior)" ON)
 
 add_compile_options(-Wall -Wextra)
 if(PRISM_NATIVE)
@@ -53,7 +54,16 @@ endif()
 
 add_subdirectory(common)
 add_subdirectory(common/tasks)
+if(PRISM_WITH_TRAINING)
+  # Imported targets are directory-scoped: find libtorch here so cli/ and tests/ see them too.
+  find_package(Torch REQUIRED)
+  add_subdirectory(train)
+endif()
 add_subdirectory(cli)
+# The evaluation service (issue 5): statistics, prism-server, prism-worker.
+add_subdirectory(common/stats)
+add_subdirectory(server)
+add_subdirectory(worker)
 
 if(PRISM_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -14,6 +14,9 @@ int main(int argc, char** argv) {
   prism::cli::RegisterBench(app);
   prism::cli::RegisterCollect(app);
   prism::cli::RegisterEval(app);
+#ifdef PRISM_WITH_TRAINING
+  prism::cli::RegisterTrain(app);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

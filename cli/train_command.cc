@@ -1,0 +1,96 @@
+// prism train-wm / prism train-prior (see train/world_model_trainer.h, train/prior_trainer.h).
+#include <iostream>
+
+#include "cli/commands.h"
+#include "train/prior_trainer.h"
+#include "train/world_model_trainer.h"
+
+namespace prism::cli {
+namespace {
+
+struct TrainWmArgs {
+  train::WorldModelTrainOptions o;
+  std::string task, config_json;
+  bool json = false, quiet = false;
+};
+
+int RunTrainWm(TrainWmArgs a) {
+  auto base = WorldModelConfig::ForTask(a.task);
+  if (!base.ok()) { std::cerr << "prism train-wm: " << base.status().message() << "\n"; return 2; }
+  nlohmann::json cj = base->ToJson();
+  if (!a.config_json.empty()) {
+    nlohmann::json over = nlohmann::json::parse(a.config_json, nullptr, false);
+    if (over.is_discarded() || !over.is_object()) { std::cerr << "prism train-wm: --config must be a JSON object\n"; return 2; }
+    cj.merge_patch(over);
+  }
+  auto config = WorldModelConfig::FromJson(cj);
+  if (!config.ok()) { std::cerr << "prism train-wm: " << config.status().message() << "\n"; return 2; }
+  a.o.config = *config;
+  a.o.progress = !a.quiet;
+  auto r = train::TrainWorldModel(a.o);
+  if (!r.ok()) { std::cerr << "prism train-wm: " << r.status().ToString() << "\n"; return 1; }
+  if (a.json) std::cout << r->dump(2) << "\n";
+  else std::printf("world model -> %s (best epoch %d, val %.4f, %.0f s)\n", a.o.out.c_str(), (*r)["best_epoch"].get<int>(),
+                   (*r)["best_val_total"].get<double>(), (*r)["wall_seconds"].get<double>());
+  return 0;
+}
+
+struct TrainPriorArgs {
+  train::PriorTrainOptions o;
+  std::string task;
+  bool json = false, quiet = false;
+};
+
+int RunTrainPrior(TrainPriorArgs a) {
+  a.o.progress = !a.quiet;
+  auto r = train::TrainPrior(a.o);
+  if (!r.ok()) { std::cerr << "prism train-prior: " << r.status().ToString() << "\n"; return 1; }
+  if (a.json) std::cout << r->dump(2) << "\n";
+  else std::printf("prior head -> %s (best epoch %d, val beta-NLL %.4f, %.0f s)\n", a.o.out.c_str(),
+                   (*r)["best_epoch"].get<int>(), (*r)["best_val_nll"].get<double>(), (*r)["wall_seconds"].get<double>());
+  return 0;
+}
+
+}  // namespace
+
+void RegisterTrain(CLI::App& app) {
+  auto w = std::make_shared<TrainWmArgs>();
+  CLI::App* wm = app.add_subcommand("train-wm", "Train the JEPA world model (encoder + predictor) on an HDF5 dataset");
+  wm->add_option("--task", w->task, "pusht or cube (default sizes)")->required();
+  wm->add_option("--data", w->o.data, "training set (.h5)")->required();
+  wm->add_option("--out", w->o.out, "output wm.safetensors (curves go next to it: .csv, .png)")->required();
+  wm->add_option("--config", w->config_json, "world-model size overrides as JSON");
+  wm->add_option("--epochs", w->o.epochs, "epochs")->check(CLI::Range(1, 100000));
+  wm->add_option("--steps-per-epoch", w->o.steps_per_epoch, "steps per epoch (0: one pass over the windows)");
+  wm->add_option("--batch", w->o.batch, "windows per step")->check(CLI::Range(2, 100000));
+  wm->add_option("--window", w->o.window, "frames per training window")->check(CLI::Range(2, 64));
+  wm->add_option("--lr", w->o.lr, "AdamW learning rate")->check(CLI::PositiveNumber);
+  wm->add_option("--weight-decay", w->o.weight_decay, "AdamW weight decay");
+  wm->add_option("--sigreg-lambda", w->o.sigreg_lambda, "SIGReg weight lambda");
+  wm->add_option("--warmup", w->o.warmup_steps, "linear warm-up steps");
+  wm->add_option("--seed", w->o.seed, "training seed");
+  wm->add_option("--threads", w->o.threads, "torch threads (bit-reproducible at 1)")->check(CLI::Range(1, 256));
+  wm->add_option("--max-minutes", w->o.max_minutes, "wall-time limit; the best checkpoint so far is kept");
+  wm->add_flag("--json", w->json, "print a JSON summary");
+  wm->add_flag("--quiet", w->quiet, "no progress output");
+  wm->callback([w] { SetExitCode(RunTrainWm(*w)); });
+
+  auto p = std::make_shared<TrainPriorArgs>();
+  CLI::App* pr = app.add_subcommand("train-prior", "Train the PRISM action-prior head on frozen world-model features");
+  pr->add_option("--task", p->task, "pusht or cube")->required();
+  pr->add_option("--data", p->o.data, "training set (.h5)")->required();
+  pr->add_option("--wm", p->o.wm, "the frozen world model (wm.safetensors)")->required();
+  pr->add_option("--out", p->o.out, "output prior.safetensors")->required();
+  pr->add_option("--epochs", p->o.epochs, "epochs (paper: 50)")->check(CLI::Range(1, 100000));
+  pr->add_option("--batch", p->o.batch, "batch size (paper: 256)")->check(CLI::Range(1, 100000));
+  pr->add_option("--lr", p->o.lr, "AdamW learning rate (paper: 3e-4)")->check(CLI::PositiveNumber);
+  pr->add_option("--warmup", p->o.warmup_steps, "linear warm-up steps (paper: 1000)");
+  pr->add_option("--horizon", p->o.horizon, "H plan-steps predicted (paper: 5)")->check(CLI::Range(1, 100));
+  pr->add_option("--seed", p->o.seed, "training seed");
+  pr->add_option("--threads", p->o.threads, "threads")->check(CLI::Range(1, 256));
+  pr->add_flag("--json", p->json, "print a JSON summary");
+  pr->add_flag("--quiet", p->quiet, "no progress output");
+  pr->callback([p] { SetExitCode(RunTrainPrior(*p)); });
+}
+
+}  // namespace prism::cli

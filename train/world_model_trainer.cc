@@ -1,0 +1,226 @@
+#include "train/world_model_trainer.h"
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+#include <random>
+
+#include "common/dataset/episode_dataset.h"
+#include "common/planning/action_scaler.h"
+#include "common/util/progress.h"
+#include "train/line_plot.h"
+#include "train/schedule.h"
+#include "train/sigreg.h"
+#include "train/torch_models.h"
+
+namespace prism::train {
+namespace {
+
+struct Windows {
+  std::vector<int64_t> train, val;  // first rows of valid windows
+};
+
+// Windows of `window` frames `stride` rows apart inside one episode; episodes are split by a seeded shuffle.
+Windows MakeWindows(const EpisodeDataset& ds, int window, int stride, double val_fraction, uint64_t seed) {
+  const int64_t e = ds.episodes();
+  std::vector<int64_t> order(e);
+  std::iota(order.begin(), order.end(), 0);
+  std::mt19937_64 rng(seed ^ 0x5A17ull);
+  std::shuffle(order.begin(), order.end(), rng);
+  const int64_t n_val = std::max<int64_t>(e > 1 ? 1 : 0, static_cast<int64_t>(std::llround(val_fraction * e)));
+  std::vector<bool> is_val(e, false);
+  for (int64_t i = 0; i < n_val; ++i) is_val[order[i]] = true;
+  Windows w;
+  const int64_t span = static_cast<int64_t>(window - 1) * stride;
+  for (int64_t ep = 0; ep < e; ++ep) {
+    const int64_t off = ds.ep_offset()[ep], len = ds.ep_len()[ep];
+    for (int64_t r = off; r + span <= off + len - 1; ++r) (is_val[ep] ? w.val : w.train).push_back(r);
+  }
+  return w;
+}
+
+struct Losses {
+  torch::Tensor pred, sigreg;
+};
+
+// Prediction and SIGReg losses of a batch of windows starting at `starts`.
+Losses WindowLosses(TorchWorldModel& wm, const torch::Tensor& pixels, const torch::Tensor& actions,
+                    const torch::Tensor& starts, int window, const SigRegOptions& sro) {
+  const WorldModelConfig& c = wm->config;
+  const int64_t n = starts.size(0), b = c.action_block, a = c.action_dim, h = c.history, d = c.embed_dim;
+  torch::Tensor offsets = torch::arange(window, torch::kLong) * b;                        // (T)
+  torch::Tensor frame_rows = starts.view({-1, 1}) + offsets.view({1, -1});                // (N, T)
+  torch::Tensor images = TorchWorldModelImpl::Preprocess(pixels.index_select(0, frame_rows.flatten()));
+  torch::Tensor z = wm->Encode(images).view({n, window, d});
+  torch::Tensor step_rows = torch::arange(b, torch::kLong);
+  std::vector<torch::Tensor> preds, targets;
+  for (int k = 0; k + 1 < window; ++k) {
+    std::vector<torch::Tensor> hist;
+    for (int64_t j = 0; j < h; ++j) hist.push_back(z.select(1, std::max<int64_t>(0, k - (h - 1) + j)));
+    torch::Tensor rows = frame_rows.select(1, k).view({-1, 1}) + step_rows.view({1, -1});  // (N, B)
+    torch::Tensor block = actions.index_select(0, rows.flatten()).view({n, b * a});
+    preds.push_back(wm->Step(torch::cat(hist, 1), block));
+    targets.push_back(z.select(1, k + 1));
+  }
+  Losses l;
+  l.pred = torch::mse_loss(torch::stack(preds), torch::stack(targets));
+  l.sigreg = SigReg(z.view({n * window, d}), sro);
+  return l;
+}
+
+}  // namespace
+
+StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
+  const auto t_start = std::chrono::steady_clock::now();
+  torch::set_num_threads(std::max(1, o.threads));
+  torch::manual_seed(o.seed);
+  PRISM_ASSIGN_OR_RETURN(auto ds, EpisodeDataset::Open(o.data));
+  WorldModelConfig c = o.config;
+  c.action_dim = ds->action_dim();
+  c.image_size = ds->image_size();
+  PRISM_RETURN_IF_ERROR(c.Validate());
+  if (o.window < 2) return InvalidArgument("train-wm: --window must be >= 2");
+  Windows w = MakeWindows(*ds, o.window, c.action_block, o.val_fraction, o.seed);
+  if (w.train.empty() || w.val.empty())
+    return InvalidArgument("train-wm: dataset '" + o.data + "' is too small for windows of " + std::to_string(o.window) +
+                           " frames " + std::to_string(c.action_block) + " steps apart with a validation split");
+
+  // The action scaler: fitted on the training episodes' actions (NaN rows dropped).
+  PRISM_ASSIGN_OR_RETURN(ActionScaler scaler, ActionScaler::Fit(ds->actions()));
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> act = ds->actions();
+  for (Eigen::Index r = 0; r < act.rows(); ++r) {
+    if (!act.row(r).allFinite()) { act.row(r).setZero(); continue; }
+    scaler.Transform(act.row(r).data(), 1);
+  }
+  torch::Tensor actions = torch::from_blob(act.data(), {act.rows(), act.cols()}, torch::kFloat32).clone();
+  torch::Tensor pixels = torch::empty({ds->frames(), ds->image_size(), ds->image_size(), 3}, torch::kUInt8);
+  PRISM_RETURN_IF_ERROR(ds->ReadPixels(0, ds->frames(), pixels.data_ptr<uint8_t>()));
+
+  TorchWorldModel wm(c);
+  torch::optim::AdamW opt(wm->parameters(), torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
+  const int64_t n_train = static_cast<int64_t>(w.train.size());
+  const long steps_per_epoch = o.steps_per_epoch > 0 ? o.steps_per_epoch : std::max<int64_t>(1, n_train / o.batch);
+  const long total_steps = steps_per_epoch * o.epochs;
+  torch::Tensor train_rows = torch::tensor(w.train, torch::kLong);
+  std::vector<int64_t> val_subset = w.val;
+  {
+    std::mt19937_64 rng(o.seed ^ 0xBA1ull);
+    std::shuffle(val_subset.begin(), val_subset.end(), rng);
+    if (static_cast<int>(val_subset.size()) > o.val_windows) val_subset.resize(o.val_windows);
+  }
+  torch::Tensor val_rows = torch::tensor(val_subset, torch::kLong);
+  SigRegOptions sro;
+  sro.directions = o.sigreg_directions;
+
+  const std::string stem = (std::filesystem::path(o.out).parent_path() / std::filesystem::path(o.out).stem()).string();
+  std::ofstream csv(stem + ".csv");
+  csv << "epoch,step,train_pred,train_sigreg,train_total,val_pred,val_sigreg,val_total,lr,seconds\n";
+  nlohmann::json epochs = nlohmann::json::array();
+  double best = INFINITY;
+  int best_epoch = -1;
+  long step = 0;
+  std::vector<double> ex, tr, va;
+  bool out_of_time = false;
+  for (int epoch = 0; epoch < o.epochs && !out_of_time; ++epoch) {
+    wm->train();
+    torch::Tensor perm = torch::randperm(n_train, torch::kLong);
+    double sum_pred = 0, sum_sig = 0;
+    long count = 0;
+    ProgressBar bar("train-wm epoch " + std::to_string(epoch + 1) + "/" + std::to_string(o.epochs), steps_per_epoch, o.progress);
+    for (long s = 0; s < steps_per_epoch; ++s, ++step) {
+      const double lr = WarmupCosine(o.lr, step, o.warmup_steps, total_steps);
+      for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
+      const int64_t begin = (s * o.batch) % n_train;
+      torch::Tensor idx = perm.narrow(0, begin, std::min<int64_t>(o.batch, n_train - begin));
+      Losses l = WindowLosses(wm, pixels, actions, train_rows.index_select(0, idx), o.window, sro);
+      torch::Tensor loss = l.pred + o.sigreg_lambda * l.sigreg;
+      opt.zero_grad();
+      loss.backward();
+      torch::nn::utils::clip_grad_norm_(wm->parameters(), o.grad_clip);
+      opt.step();
+      sum_pred += l.pred.item<double>();
+      sum_sig += l.sigreg.item<double>();
+      ++count;
+      char note[96];
+      std::snprintf(note, sizeof note, "pred %.4f sigreg %.3f", sum_pred / count, sum_sig / count);
+      bar.Update(s + 1, note);
+      if (o.max_minutes > 0 &&
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() > 60 * o.max_minutes) {
+        out_of_time = true;
+        break;
+      }
+    }
+    bar.Finish();
+    // Validation on a fixed subset with fixed SIGReg directions, in eval mode (BatchNorm running stats).
+    wm->eval();
+    double vp = 0, vs = 0;
+    {
+      torch::NoGradGuard ng;
+      torch::manual_seed(o.seed + 7777);
+      const int64_t nv = val_rows.size(0);
+      int chunks = 0;
+      for (int64_t b = 0; b < nv; b += 256, ++chunks) {
+        Losses l = WindowLosses(wm, pixels, actions, val_rows.narrow(0, b, std::min<int64_t>(256, nv - b)), o.window, sro);
+        vp += l.pred.item<double>();
+        vs += l.sigreg.item<double>();
+      }
+      vp /= chunks;
+      vs /= chunks;
+      torch::manual_seed(o.seed + 1000 + static_cast<uint64_t>(epoch));  // training draws stay seeded after val
+    }
+    const double vt = vp + o.sigreg_lambda * vs, tp = sum_pred / std::max(1L, count), ts = sum_sig / std::max(1L, count);
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    csv << epoch + 1 << "," << step << "," << tp << "," << ts << "," << tp + o.sigreg_lambda * ts << "," << vp << "," << vs
+        << "," << vt << "," << WarmupCosine(o.lr, step, o.warmup_steps, total_steps) << "," << secs << "\n";
+    csv.flush();
+    epochs.push_back({{"epoch", epoch + 1}, {"train_pred", tp}, {"train_sigreg", ts}, {"val_pred", vp}, {"val_sigreg", vs},
+                      {"val_total", vt}, {"seconds", secs}});
+    ex.push_back(epoch + 1);
+    tr.push_back(tp + o.sigreg_lambda * ts);
+    va.push_back(vt);
+    if (o.progress)
+      std::fprintf(stderr, "epoch %d: train %.4f (pred %.4f, sigreg %.3f)  val %.4f (pred %.4f, sigreg %.3f)\n", epoch + 1,
+                   tp + o.sigreg_lambda * ts, tp, ts, vt, vp, vs);
+    if (vt < best) {
+      best = vt;
+      best_epoch = epoch + 1;
+      nlohmann::json prov = {{"dataset", o.data},
+                             {"dataset_seed", ds->attributes().value("seed", nlohmann::json(nullptr))},
+                             {"dataset_episodes", ds->episodes()},
+                             {"train_seed", o.seed},
+                             {"epoch", epoch + 1},
+                             {"epochs_planned", o.epochs},
+                             {"steps", step},
+                             {"batch", o.batch},
+                             {"lr", o.lr},
+                             {"sigreg_lambda", o.sigreg_lambda},
+                             {"val_pred", vp},
+                             {"val_sigreg", vs},
+                             {"val_total", vt},
+                             {"train_pred", tp},
+                             {"wall_seconds", secs},
+                             {"git_commit", PRISM_GIT_COMMIT}};
+      std::map<std::string, std::string> meta = {{"config", c.ToJson().dump()},
+                                                 {"scaler", scaler.ToJson().dump()},
+                                                 {"format", "prism-world-model-v1"},
+                                                 {"provenance", prov.dump()}};
+      PRISM_RETURN_IF_ERROR(ExportSafetensors(*wm, o.out, meta));
+    }
+  }
+  LinePlotOptions po;
+  po.title = "world model: " + o.data;
+  po.x_label = "epoch";
+  po.y_label = "loss (pred + lambda sigreg)";
+  po.log_y = true;
+  PRISM_RETURN_IF_ERROR(WriteLinePlot(stem + ".png", {{"train", ex, tr}, {"val", ex, va}}, po));
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  int64_t params = 0;
+  for (const auto& p : wm->parameters()) params += p.numel();
+  return nlohmann::json{{"out", o.out},           {"best_epoch", best_epoch}, {"best_val_total", best},
+                        {"epochs", epochs},       {"wall_seconds", secs},     {"params", params},
+                        {"train_windows", n_train}, {"val_windows", w.val.size()}, {"stopped_by_time_limit", out_of_time},
+                        {"config", c.ToJson()}};
+}
+
+}  // namespace prism::train

@@ -1,0 +1,42 @@
+// Training the JEPA world model on pixels (LeWM recipe, protocol.md section 3):
+// teacher-forced next-embedding MSE over windows of frames B env steps apart,
+// plus lambda * SIGReg on the batch's embeddings, AdamW, warm-up + cosine,
+// gradient clipping, an episode-level train/val split, and the lowest
+// validation-loss checkpoint exported to safetensors for the Eigen engine.
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "common/nn/world_model.h"
+#include "common/util/status.h"
+
+namespace prism::train {
+
+struct WorldModelTrainOptions {
+  std::string data;        // training set (.h5)
+  std::string out;         // wm.safetensors; <out stem>.csv and .png get the curves
+  WorldModelConfig config;  // sizes; action_dim is taken from the data
+  int epochs = 10;
+  int steps_per_epoch = 0;  // 0: one pass over all training windows
+  int batch = 64;           // windows per step
+  int window = 4;           // frames per window (history + 1 at the default history 3)
+  double lr = 1e-3;
+  double weight_decay = 1e-3;
+  double sigreg_lambda = 0.09;
+  int sigreg_directions = 1024;
+  int warmup_steps = 200;
+  double grad_clip = 1.0;
+  double val_fraction = 0.1;
+  int val_windows = 1024;  // validation windows evaluated per epoch (a fixed subset)
+  uint64_t seed = 0;
+  int threads = 2;          // torch intra-op threads; runs are bit-reproducible at 1
+  double max_minutes = 0;   // stop after this wall time (0 = no limit), keeping the best checkpoint
+  bool progress = true;
+};
+
+// Returns a summary (losses per epoch, best epoch, wall time, parameter count).
+StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& options);
+
+}  // namespace prism::train
