@@ -146,8 +146,7 @@ StatusOr<CollectSummary> Collect(const CollectOptions& o) {
                           {"expert_action_noise", eo.action_noise},
                           {"max_steps", max_steps},
                           {"action_dim", probe->action_dim()},
-                          {"git_commit", PRISM_GIT_COMMIT},
-                          {"collect_seconds", s.seconds}};
+                          {"git_commit", PRISM_GIT_COMMIT}};  // no timings: the same seed gives the same bytes
   PRISM_RETURN_IF_ERROR(writer->Finish(attrs));
   bar.Finish("expert success " + std::to_string(successes) + "/" + std::to_string(written));
   return s;

@@ -31,6 +31,7 @@ hid_t CreateExtendible(hid_t file, const char* name, hid_t type, std::vector<hsi
   }
   hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims.data());
   hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_obj_track_times(plist, false);  // no timestamps: the same episodes give the same bytes
   H5Pset_chunk(plist, static_cast<int>(chunk.size()), chunk.data());
   if (deflate > 0) {
     H5Pset_shuffle(plist);
@@ -66,7 +67,10 @@ Status AppendRows(hid_t dset, hid_t type, int64_t old_rows, int64_t rows, std::v
 Status WriteVector(hid_t file, const char* name, hid_t type, size_t n, const void* data) {
   hsize_t dims[1] = {n};
   hid_t space = H5Screate_simple(1, dims, nullptr);
-  hid_t d = H5Dcreate2(file, name, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_obj_track_times(plist, false);
+  hid_t d = H5Dcreate2(file, name, type, space, H5P_DEFAULT, plist, H5P_DEFAULT);
+  H5Pclose(plist);
   herr_t err = d < 0 ? -1 : (n ? H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) : 0);
   if (d >= 0) H5Dclose(d);
   H5Sclose(space);

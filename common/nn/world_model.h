@@ -30,7 +30,7 @@ namespace prism {
 struct WorldModelConfig {
   int image_size = 64;  // P: square RGB input
   int embed_dim = 64;   // D
-  std::vector<int> encoder_channels = {32, 64, 128, 128};
+  std::vector<int> encoder_channels = {16, 32, 64, 128};
   int encoder_kernel = 4;
   int encoder_stride = 2;
   int encoder_padding = 1;

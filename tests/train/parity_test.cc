@@ -77,7 +77,8 @@ TEST_P(Parity, EncoderRolloutAndPriorMatchWithin1e4) {
   RolloutWorkspace rws;
   Eigen::MatrixXf final_e;
   wm->Rollout(eh, cand, &rws, &final_e);
-  EXPECT_LE(MaxDiff(final_t.t().contiguous(), final_e.data()), 1e-4) << "rollout";
+  // final_t (K, D) row-major has the memory layout of the column-major (D x K) final_e.
+  EXPECT_LE(MaxDiff(final_t, final_e.data()), 1e-4) << "rollout";
 
   // Prior head.
   PriorHeadConfig pc;
