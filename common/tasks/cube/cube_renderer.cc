@@ -77,15 +77,20 @@ Status CubeRenderer::Render(const double* qpos, int size, Image* out) {
   mj_kinematics(m, data_);
   mj_camlight(m, data_);
 
-  PRISM_RETURN_IF_ERROR(gl_->MakeCurrent());
   const mjrRect viewport = {0, 0, size, size};
   const size_t row = static_cast<size_t>(size) * 3;
   bottom_up_.resize(row * size);
   mjv_updateScene(m, data_, &option_, nullptr, &camera_, mjCAT_ALL, &scene_);
-  mjr_setBuffer(mjFB_OFFSCREEN, &context_);
-  mjr_render(viewport, &scene_, &context_);
-  mjr_readPixels(bottom_up_.data(), nullptr, viewport, &context_);
-  gl_->Release();
+  {
+    // Mesa's software rasteriser (swrast_dri) segfaulted here with two threads rendering
+    // into their own contexts at once (seen during a 2-worker collect); GL work is serialised.
+    std::lock_guard<std::mutex> lock(MujocoGlMutex());
+    PRISM_RETURN_IF_ERROR(gl_->MakeCurrent());
+    mjr_setBuffer(mjFB_OFFSCREEN, &context_);
+    mjr_render(viewport, &scene_, &context_);
+    mjr_readPixels(bottom_up_.data(), nullptr, viewport, &context_);
+    gl_->Release();
+  }
 
   if (out->height != size || out->width != size || out->rgb.size() != row * size) *out = Image(size, size);
   for (int y = 0; y < size; ++y)

@@ -1,0 +1,110 @@
+// prism-server: the evaluation service's HTTP API and job store (docs/server.md).
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <csignal>
+#include <cstdlib>
+#include <iostream>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "server/auth.h"
+#include "server/server.h"
+
+namespace {
+
+int g_signal_pipe[2] = {-1, -1};
+
+void OnSignal(int sig) {
+  const char c = static_cast<char>(sig);
+  [[maybe_unused]] ssize_t n = ::write(g_signal_pipe[1], &c, 1);
+}
+
+std::string Env(const char* name) {
+  const char* v = std::getenv(name);
+  return v ? v : "";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace prism::server;
+  using prism::Status;
+  CLI::App app{"prism-server: accepts sweeps, queues their jobs in SQLite, leases them to prism-worker, serves results"};
+  std::string listen = "127.0.0.1:8080", submit_file, worker_file, log_level = "info";
+  double lease_s = 60, backoff_s = 5, backoff_max_s = 300;
+  ServerConfig cfg;
+  int max_body_kib = 1024;
+  app.add_option("--listen", listen, "HOST:PORT to bind (port 0: any free port)")->envname("PRISM_LISTEN")->capture_default_str();
+  app.add_option("--db", cfg.db_path, "SQLite database file (created with its directory)")->envname("PRISM_DB")->capture_default_str();
+  app.add_option("--submit-token-file", submit_file, "file holding the submitter token (default: $PRISM_SUBMIT_TOKEN)");
+  app.add_option("--worker-token-file", worker_file, "file holding the worker token (default: $PRISM_WORKER_TOKEN)");
+  app.add_option("--lease-seconds", lease_s, "job lease; workers heartbeat every third of it")->check(CLI::Range(0.1, 86400.0))->capture_default_str();
+  app.add_option("--backoff-seconds", backoff_s, "retry back-off base: attempt n waits base * 2^(n-1)")->check(CLI::Range(0.0, 86400.0))->capture_default_str();
+  app.add_option("--backoff-max-seconds", backoff_max_s, "cap of the retry back-off")->check(CLI::Range(0.0, 86400.0))->capture_default_str();
+  app.add_option("--max-attempts", cfg.api.limits.default_max_attempts, "claims per job before it is dead (a sweep may override)")->check(CLI::Range(1, 100))->capture_default_str();
+  app.add_option("--batch", cfg.api.limits.default_batch, "episodes per job when a sweep has no \"batch\"")->check(CLI::Range(1, 100000))->capture_default_str();
+  app.add_option("--max-jobs", cfg.api.limits.max_jobs, "largest grid a sweep may expand to, in jobs")->check(CLI::Range(1, 10000000))->capture_default_str();
+  app.add_option("--max-body-kib", max_body_kib, "request body limit in KiB")->check(CLI::Range(1, 1 << 20))->capture_default_str();
+  app.add_option("--http-threads", cfg.http_threads, "HTTP worker threads")->check(CLI::Range(2, 1024))->capture_default_str();
+  app.add_option("--port-file", cfg.port_file, "write the bound port to this file once listening");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e%z level=%l prog=prism-server %v");
+  spdlog::set_level(spdlog::level::from_str(log_level));
+  if (Status st = ParseListen(listen, &cfg.host, &cfg.port); !st.ok()) {
+    std::cerr << "prism-server: " << st.message() << "\n";
+    return 2;
+  }
+  std::string err;
+  cfg.api.submit_token = submit_file.empty() ? Env("PRISM_SUBMIT_TOKEN") : ReadTokenFile(submit_file, &err);
+  if (!err.empty()) { std::cerr << "prism-server: " << err << "\n"; return 2; }
+  cfg.api.worker_token = worker_file.empty() ? Env("PRISM_WORKER_TOKEN") : ReadTokenFile(worker_file, &err);
+  if (!err.empty()) { std::cerr << "prism-server: " << err << "\n"; return 2; }
+  cfg.api.max_body_bytes = static_cast<size_t>(max_body_kib) * 1024;
+  cfg.store.lease_ms = static_cast<int64_t>(lease_s * 1000);
+  cfg.store.backoff_base_ms = static_cast<int64_t>(backoff_s * 1000);
+  cfg.store.backoff_max_ms = static_cast<int64_t>(backoff_max_s * 1000);
+  cfg.reap_interval_ms = static_cast<int>(std::clamp(lease_s * 250.0, 50.0, 1000.0));
+
+  // Signals go to one thread that asks the server to stop; every other thread blocks them.
+  // SIGTERM/SIGINT: a handler (any thread may take the signal; libraries can start threads
+  // before main) writes one byte to a pipe; a waiting thread turns that into a stop.
+  if (::pipe2(g_signal_pipe, O_CLOEXEC) != 0) return 1;
+  struct sigaction sa = {};
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGINT, &sa, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+
+  auto server = Server::Create(cfg);
+  if (!server.ok()) {
+    spdlog::critical("event=start_failed error=\"{}\"", server.status().message());
+    std::cerr << "prism-server: " << server.status().message() << "\n";
+    return 1;
+  }
+  std::thread waiter([&] {
+    char sig = 0;
+    while (::read(g_signal_pipe[0], &sig, 1) < 0 && errno == EINTR) {
+    }
+    if (sig == 0) return;  // our own wake-up at exit
+    spdlog::info("event=signal signal={} action=stop_accepting_and_drain", static_cast<int>(sig));
+    (*server)->Stop();
+  });
+  Status st = (*server)->Run();
+  const char wake = 0;
+  while (::write(g_signal_pipe[1], &wake, 1) < 0 && errno == EINTR) {
+  }
+  waiter.join();
+  if (!st.ok()) {
+    spdlog::critical("event=serve_failed error=\"{}\"", st.message());
+    std::cerr << "prism-server: " << st.message() << "\n";
+    return 1;
+  }
+  return 0;
+}

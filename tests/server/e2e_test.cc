@@ -1,0 +1,240 @@
+// End to end and faults: a real prism-server, real prism-worker processes and
+// a real SQLite file on loopback, running oracle_mppi on pusht with tiny
+// planner settings on a tiny evaluation set made here with Collect(). Results
+// are checked episode by episode against a direct in-process RunEvaluation.
+#include <gtest/gtest.h>
+
+#include <map>
+#include <set>
+#include <tuple>
+
+#include "common/dataset/collect.h"
+#include "common/evaluation/evaluation.h"
+#include "common/tasks/task.h"
+#include "tests/server/harness.h"
+
+namespace prism::testing {
+namespace {
+
+constexpr int kEvalEpisodes = 3;
+constexpr uint64_t kEvalSeed = 11;
+constexpr int kImageSize = 16;
+
+class EndToEnd : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    auto task = MakeTask("pusht");
+    if (!task.ok()) {
+      skip_reason_ = "pusht is not available in this build: " + task.status().ToString();
+      return;
+    }
+    data_dir_ = MakeTempDir("e2e_data");
+    CollectOptions c;
+    c.task = "pusht";
+    c.episodes = kEvalEpisodes;
+    c.seed = kEvalSeed;
+    c.image_size = kImageSize;
+    c.out = data_dir_ + "/pusht-eval.h5";
+    c.progress = false;
+    auto s = Collect(c);
+    ASSERT_TRUE(s.ok()) << s.status().ToString();
+    auto d = EpisodeDataset::Open(c.out);
+    ASSERT_TRUE(d.ok()) << d.status().ToString();
+    data_ = std::move(*d);
+  }
+  static void TearDownTestSuite() { data_.reset(); }
+  void SetUp() override {
+    if (!skip_reason_.empty()) GTEST_SKIP() << skip_reason_;
+    ASSERT_TRUE(data_);
+    dir_ = MakeTempDir("e2e");
+  }
+
+  std::vector<std::string> WorkerFlags(int threads) const {
+    return {"--data-dir", data_dir_, "--eval-episodes", std::to_string(kEvalEpisodes), "--eval-seed", std::to_string(kEvalSeed),
+            "--eval-image-size", std::to_string(kImageSize), "--threads", std::to_string(threads)};
+  }
+
+  // Checks that the sweep's stored episodes are exactly those of direct runs, one record each.
+  void ExpectMatchesDirectRun(Http& http, int64_t sweep, int expected_episodes) {
+    const json episodes = http.Get("/v1/sweeps/" + std::to_string(sweep) + "/episodes").Json()["episodes"];
+    ASSERT_EQ(static_cast<int>(episodes.size()), expected_episodes);
+    const json jobs = http.Get("/v1/sweeps/" + std::to_string(sweep) + "/jobs").Json()["jobs"];
+    // One direct run per (K, seed), over all of that seed's episodes, with the job's planner config.
+    std::map<std::pair<int, int64_t>, json> planner_of;
+    std::map<std::pair<int, int64_t>, int> count_of;
+    json any_job_spec;
+    for (const auto& e : episodes) {
+      const auto key = std::make_pair(e["K"].get<int>(), e["seed"].get<int64_t>());
+      count_of[key] = std::max(count_of[key], e["episode"].get<int>() + 1);
+    }
+    std::set<std::tuple<int, int64_t, int>> seen;
+    for (const auto& [key, count] : count_of) {
+      EvalOptions o;
+      o.task = "pusht";
+      o.method = Method::kOracleMppi;
+      ASSERT_TRUE(o.planner.ApplyJson(json{{"iterations", 2}, {"samples", key.first}}).ok());
+      o.seed = key.second;
+      o.first_episode = 0;
+      o.episodes = count;
+      o.threads = 1;
+      o.progress = false;
+      auto direct = RunEvaluation(o, *data_, ModelBundle{});
+      ASSERT_TRUE(direct.ok()) << direct.status().ToString();
+      for (const auto& e : episodes) {
+        if (e["K"] != key.first || e["seed"] != key.second) continue;
+        const int i = e["episode"];
+        ASSERT_TRUE(seen.insert({key.first, key.second, i}).second) << "episode stored twice: " << e.dump();
+        const EpisodeRecord& d = direct->records[i];
+        const json& r = e["record"];
+        EXPECT_EQ(r["episode"], d.episode);
+        EXPECT_EQ(r["start_row"], d.start_row);
+        EXPECT_EQ(r["goal_row"], d.goal_row);
+        EXPECT_EQ(e["success"], d.success) << e.dump();
+        EXPECT_EQ(e["steps"], d.steps);
+        EXPECT_EQ(e["plan_calls"], d.plan_calls);
+        EXPECT_EQ(e["final_distance"].get<double>(), d.final_distance);
+      }
+    }
+  }
+
+  static inline std::string skip_reason_, data_dir_;
+  static inline std::unique_ptr<EpisodeDataset> data_;
+  std::string dir_;
+};
+
+json Sweep(const std::string& name, json ks, json seeds, int episodes, int batch) {
+  return {{"name", name},
+          {"grid", {{"task", "pusht"}, {"method", "oracle_mppi"}, {"K", ks}, {"seed", seeds}}},
+          {"episodes", episodes},
+          {"batch", batch},
+          {"planner", {{"iterations", 2}}}};
+}
+
+TEST_F(EndToEnd, TwoWorkersMatchADirectRun) {
+  ServerProcess server(dir_, {"--lease-seconds", "10"});
+  ASSERT_TRUE(server.ready()) << server.Log();
+  Http http(server.url());
+  auto w1 = StartWorker(server.url(), dir_, "w1", WorkerFlags(2));
+  auto w2 = StartWorker(server.url(), dir_, "w2", WorkerFlags(1));
+  Response sub = http.Post("/v1/sweeps", Sweep("e2e", {8, 16}, {0, 1}, 4, 2));
+  ASSERT_EQ(sub.status, 202) << sub.body;
+  const int64_t id = sub.Json()["id"];
+  EXPECT_EQ(sub.Json()["jobs"], 8);
+  const json done = WaitForSweep(http, id, std::chrono::seconds(120));
+  ASSERT_EQ(done.value("status", ""), "succeeded") << done.dump() << "\n" << w1->Log() << w2->Log();
+  ExpectMatchesDirectRun(http, id, 16);
+  const json results = http.Get("/v1/sweeps/" + std::to_string(id) + "/results?baseline=oracle_mppi").Json();
+  ASSERT_EQ(results["cells"].size(), 2u);
+  for (const auto& c : results["cells"]) {
+    EXPECT_EQ(c["episodes"], 8);
+    EXPECT_EQ(c["seeds"], 2);
+    EXPECT_GE(c["mean"].get<double>(), 0.0);
+    EXPECT_LE(c["mean"].get<double>(), 1.0);
+    EXPECT_GT(c["median_ms_per_plan"].get<double>(), 0.0);
+  }
+  Response table = http.Get("/v1/sweeps/" + std::to_string(id) + "/results?format=text");
+  EXPECT_EQ(table.status, 200);
+  EXPECT_NE(table.body.find("oracle_mppi"), std::string::npos) << table.body;
+  // Both workers took part and both stop cleanly on SIGTERM.
+  const json jobs = http.Get("/v1/sweeps/" + std::to_string(id) + "/jobs").Json()["jobs"];
+  std::set<std::string> workers;
+  for (const auto& j : jobs) workers.insert(j["worker"].get<std::string>());
+  EXPECT_EQ(workers.size(), 2u);
+  w1->Signal(SIGTERM);
+  w2->Signal(SIGTERM);
+  EXPECT_EQ(w1->WaitFor(std::chrono::seconds(20)), 0) << w1->Log();
+  EXPECT_EQ(w2->WaitFor(std::chrono::seconds(20)), 0) << w2->Log();
+}
+
+TEST_F(EndToEnd, KilledWorkersJobIsReleasedAndFinishedByAnother) {
+  ServerProcess server(dir_, {"--lease-seconds", "1", "--backoff-seconds", "0.1"});
+  ASSERT_TRUE(server.ready()) << server.Log();
+  Http http(server.url());
+  const int64_t id = http.Post("/v1/sweeps", Sweep("kill-worker", 8, 5, 3, 3)).Json()["id"];
+  // Worker A claims the job and stalls inside it (heartbeating), then dies by SIGKILL.
+  auto a = StartWorker(server.url(), dir_, "A", [&] {
+    auto f = WorkerFlags(1);
+    f.insert(f.end(), {"--test-delay-ms", "600000"});
+    return f;
+  }());
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        const json jobs = http.Get("/v1/sweeps/" + std::to_string(id) + "/jobs").Json()["jobs"];
+        return jobs.size() == 1 && jobs[0]["state"] == "running" && jobs[0]["worker"] == "A";
+      },
+      std::chrono::seconds(20)))
+      << a->Log();
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // A keeps its lease by heartbeating
+  EXPECT_EQ(http.Get("/v1/sweeps/" + std::to_string(id) + "/jobs").Json()["jobs"][0]["attempts"], 1);
+  a->Signal(SIGKILL);
+  a->Wait();
+  auto b = StartWorker(server.url(), dir_, "B", WorkerFlags(2));
+  const json done = WaitForSweep(http, id, std::chrono::seconds(60));
+  ASSERT_EQ(done.value("status", ""), "succeeded") << done.dump() << b->Log();
+  const json jobs = http.Get("/v1/sweeps/" + std::to_string(id) + "/jobs").Json()["jobs"];
+  EXPECT_EQ(jobs[0]["attempts"], 2);
+  EXPECT_EQ(jobs[0]["worker"], "B");
+  EXPECT_NE(jobs[0]["errors"].dump().find("lease expired"), std::string::npos);
+  ExpectMatchesDirectRun(http, id, 3);
+}
+
+TEST_F(EndToEnd, SigtermMidJobReleasesTheLease) {
+  ServerProcess server(dir_, {"--lease-seconds", "30"});
+  ASSERT_TRUE(server.ready()) << server.Log();
+  Http http(server.url());
+  const int64_t id = http.Post("/v1/sweeps", Sweep("sigterm", 8, 3, 2, 2)).Json()["id"];
+  const std::string jobs_path = std::string("/v1/sweeps/").append(std::to_string(id)).append("/jobs");
+  auto a = StartWorker(server.url(), dir_, "A", [&] {
+    auto f = WorkerFlags(1);
+    f.insert(f.end(), {"--test-delay-ms", "600000"});
+    return f;
+  }());
+  ASSERT_TRUE(WaitFor([&] { return http.Get(jobs_path).Json()["jobs"][0]["state"] == "running"; }, std::chrono::seconds(20)));
+  a->Signal(SIGTERM);
+  EXPECT_EQ(a->WaitFor(std::chrono::seconds(10)), 0) << a->Log();
+  const json job = http.Get(jobs_path).Json()["jobs"][0];
+  EXPECT_EQ(job["state"], "queued");  // straight back to the queue, long before the 30 s lease ends
+  EXPECT_EQ(job["attempts"], 0);
+  auto b = StartWorker(server.url(), dir_, "B", WorkerFlags(1));
+  EXPECT_EQ(WaitForSweep(http, id, std::chrono::seconds(60)).value("status", ""), "succeeded") << b->Log();
+  ExpectMatchesDirectRun(http, id, 2);
+}
+
+TEST_F(EndToEnd, ServerKilledMidSweepLosesNothing) {
+  auto server = std::make_unique<ServerProcess>(dir_, std::vector<std::string>{"--lease-seconds", "3"});
+  ASSERT_TRUE(server->ready()) << server->Log();
+  const int port = server->port();
+  const std::string url = server->url();
+  int64_t id = 0;
+  {
+    Http http(url);
+    id = http.Post("/v1/sweeps", Sweep("kill-server", 8, {0, 1, 2}, 2, 1)).Json()["id"];
+  }
+  auto w = StartWorker(url, dir_, "w", [&] {
+    auto f = WorkerFlags(1);
+    f.insert(f.end(), {"--test-delay-ms", "250"});
+    return f;
+  }());
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        Http http(url);
+        const json s = http.Get("/v1/sweeps/" + std::to_string(id)).Json();
+        return s.is_object() && s["jobs_by_state"]["succeeded"].get<int>() >= 2;
+      },
+      std::chrono::seconds(60)))
+      << w->Log();
+  server->process().Signal(SIGKILL);
+  server->process().Wait();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  server = std::make_unique<ServerProcess>(dir_, std::vector<std::string>{"--lease-seconds", "3"}, std::map<std::string, std::string>{}, port);
+  ASSERT_TRUE(server->ready()) << server->Log();
+  Http http(url);
+  const json done = WaitForSweep(http, id, std::chrono::seconds(90));
+  ASSERT_EQ(done.value("status", ""), "succeeded") << done.dump() << w->Log();
+  ExpectMatchesDirectRun(http, id, 6);
+  w->Signal(SIGTERM);
+  EXPECT_EQ(w->WaitFor(std::chrono::seconds(20)), 0);
+}
+
+}  // namespace
+}  // namespace prism::testing

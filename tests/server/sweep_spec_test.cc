@@ -1,0 +1,138 @@
+// Sweep validation and grid expansion (server/sweep_spec.h).
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <set>
+
+#include "common/planning/method.h"
+#include "server/sweep_spec.h"
+
+namespace prism::server {
+namespace {
+
+using nlohmann::json;
+
+StatusOr<SweepPlan> Plan(const json& spec, std::vector<FieldError>* errors, SweepLimits limits = {}) {
+  return ValidateAndPlan(spec, limits, errors);
+}
+
+bool HasErrorAt(const std::vector<FieldError>& errors, const std::string& pointer) {
+  for (const auto& e : errors)
+    if (e.pointer == pointer) return true;
+  return false;
+}
+
+TEST(SweepSpec, SchemaEnumsMatchTheCode) {
+  std::ifstream in(PRISM_SOURCE_DIR "/schemas/sweep.schema.json");
+  ASSERT_TRUE(in) << "schemas/sweep.schema.json missing";
+  const json schema = json::parse(in);
+  std::vector<std::string> tasks = schema["$defs"]["task"]["enum"], methods = schema["$defs"]["method"]["enum"];
+  EXPECT_EQ(tasks, SchemaTasks());
+  EXPECT_EQ(methods, SchemaMethods());
+  std::vector<std::string> all;
+  for (Method m : AllMethods()) all.emplace_back(MethodName(m));
+  EXPECT_EQ(methods, all);
+}
+
+TEST(SweepSpec, ExpandsAndSkipsMeaninglessAxes) {
+  std::vector<FieldError> errors;
+  auto plan = Plan({{"name", "t"},
+                    {"grid", {{"task", "pusht"}, {"method", {"bc", "mppi", "prism_mppi"}}, {"K", {32, 64}},
+                              {"seed", {0, 1, 2}}, {"s", {0.5, 1.0}}}},
+                    {"episodes", 10},
+                    {"batch", 4}},
+                   &errors);
+  ASSERT_TRUE(plan.ok()) << plan.status().ToString();
+  // cells: bc 1 + mppi 2 (K) + prism_mppi 4 (K x s) = 7; jobs per seed ceil(10/4) = 3.
+  EXPECT_EQ(plan->cells, 7);
+  EXPECT_EQ(plan->jobs.size(), 7u * 3 * 3);
+  EXPECT_EQ(plan->episodes_total, 7 * 3 * 10);
+  int bc = 0;
+  for (const auto& j : plan->jobs) {
+    if (j.method == "bc") {
+      ++bc;
+      EXPECT_FALSE(j.k.has_value());
+      EXPECT_FALSE(j.s.has_value());
+    }
+    if (j.method == "mppi") {
+      EXPECT_FALSE(j.s.has_value());
+    }
+    if (j.method == "prism_mppi") {
+      EXPECT_TRUE(j.s.has_value());
+      EXPECT_EQ(j.payload["planner"]["prior_scale"].get<double>(), *j.s);
+    }
+    if (j.k) {
+      EXPECT_EQ(j.payload["planner"]["samples"].get<int>(), *j.k);
+    }
+  }
+  EXPECT_EQ(bc, 9);
+  // The batches of one seed tile its episodes.
+  std::set<std::pair<int, int>> batches;
+  for (const auto& j : plan->jobs)
+    if (j.method == "bc" && j.seed == 0) batches.insert({j.first_episode, j.episodes});
+  EXPECT_EQ(batches, (std::set<std::pair<int, int>>{{0, 4}, {4, 4}, {8, 2}}));
+}
+
+TEST(SweepSpec, ScalarsAndDefaults) {
+  std::vector<FieldError> errors;
+  auto plan = Plan({{"name", "t"}, {"grid", {{"task", "cube"}, {"method", "oracle_mppi"}}}, {"planner", {{"iterations", 3}}}},
+                   &errors);
+  ASSERT_TRUE(plan.ok()) << plan.status().ToString();
+  ASSERT_EQ(plan->jobs.size(), 2u);  // 50 episodes, default batch 25, seed 0
+  EXPECT_EQ(plan->jobs[0].payload["planner"]["iterations"], 3);
+  EXPECT_EQ(plan->jobs[0].payload["planner"]["samples"], 128);
+  EXPECT_EQ(plan->jobs[0].seed, 0);
+}
+
+TEST(SweepSpec, CollectsEveryProblemWithPointers) {
+  std::vector<FieldError> errors;
+  auto plan = Plan({{"name", ""},
+                    {"grid", {{"task", {"pusht", "mars"}}, {"method", "warp"}, {"K", {0, 5, 5}}, {"seed", -1}, {"s", json::array()}}},
+                    {"episodes", "ten"},
+                    {"planner", {{"bogus", 1}}},
+                    {"protocol", {{"budget", 0}}},
+                    {"extra", true}},
+                   &errors);
+  EXPECT_FALSE(plan.ok());
+  for (const char* p : {"/name", "/grid/task/1", "/grid/method", "/grid/K/0", "/grid/K/2", "/grid/seed", "/grid/s",
+                        "/episodes", "/planner", "/protocol/budget", "/extra"})
+    EXPECT_TRUE(HasErrorAt(errors, p)) << p;
+}
+
+TEST(SweepSpec, RejectsWrongShapes) {
+  for (const json& spec : {json::array(), json("x"), json{{"name", "t"}}, json{{"name", "t"}, {"grid", 3}},
+                           json{{"name", "t"}, {"grid", {{"task", "pusht"}}}},
+                           json{{"name", "t"}, {"grid", {{"task", "pusht"}, {"method", "mppi"}, {"K", 2.5}}}},
+                           json{{"name", "t"}, {"grid", {{"task", "pusht"}, {"method", "mppi"}, {"K", true}}}},
+                           json{{"name", "t"}, {"grid", {{"task", "pusht"}, {"method", "mppi"}, {"K", -3}}}},
+                           json{{"name", "t"}, {"grid", {{"task", "pusht"}, {"method", "mppi"}}}, {"planner", {{"samples", 8}}}},
+                           json{{"name", "t"}, {"grid", {{"task", json::array()}, {"method", "mppi"}}}}}) {
+    std::vector<FieldError> errors;
+    EXPECT_FALSE(Plan(spec, &errors).ok()) << spec.dump();
+    EXPECT_FALSE(errors.empty()) << spec.dump();
+  }
+}
+
+TEST(SweepSpec, GridCap) {
+  std::vector<FieldError> errors;
+  json seeds = json::array();
+  for (int i = 0; i < 100; ++i) seeds.push_back(i);
+  SweepLimits limits;
+  limits.max_jobs = 199;
+  auto plan = Plan({{"name", "big"}, {"grid", {{"task", "pusht"}, {"method", "mppi"}, {"seed", seeds}}}, {"episodes", 50}},
+                   &errors, limits);
+  EXPECT_FALSE(plan.ok());
+  ASSERT_TRUE(HasErrorAt(errors, "/grid"));
+  EXPECT_NE(errors[0].message.find("200 jobs"), std::string::npos) << errors[0].message;
+}
+
+TEST(SweepSpec, CanonicalSpecIgnoresKeyOrder) {
+  std::vector<FieldError> errors;
+  auto a = Plan(json::parse(R"({"name":"x","grid":{"task":"pusht","method":"mppi"}})"), &errors);
+  auto b = Plan(json::parse(R"({ "grid": {"method":"mppi", "task":"pusht"}, "name":"x" })"), &errors);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->canonical_spec, b->canonical_spec);
+}
+
+}  // namespace
+}  // namespace prism::server

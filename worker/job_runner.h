@@ -1,0 +1,30 @@
+// Runs one job's episodes in-process with RunEvaluation.
+//
+// The job's episodes [first_episode, first_episode + episodes) of its seed run
+// in sub-batches of `threads` episodes (each sub-batch in parallel); between
+// sub-batches the runner checks `interrupt` and stops early when it is set.
+// Episode i of seed s always gets EvalOptions.seed = s and index i, so records
+// are identical for any thread count, sub-batch split, worker or retry.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "common/util/status.h"
+#include "worker/eval_assets.h"
+
+namespace prism::worker {
+
+struct JobOutput {
+  nlohmann::json records = nlohmann::json::array();  // EpisodeRecord::ToJson per episode, in order
+  nlohmann::json run;                                // eval set, protocol, threads, commit, seconds
+};
+
+// Returns kUnavailable "interrupted" when `interrupt()` became true mid-job.
+StatusOr<JobOutput> RunJob(const nlohmann::json& spec, EvalAssets& assets, int threads,
+                           const std::function<bool()>& interrupt);
+
+}  // namespace prism::worker

@@ -1,0 +1,78 @@
+// prism-worker: claims evaluation jobs from prism-server and runs them in-process.
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <csignal>
+#include <cstdlib>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "worker/worker.h"
+
+namespace {
+
+int g_signal_pipe[2] = {-1, -1};
+
+void OnSignal(int sig) {
+  const char c = static_cast<char>(sig);
+  [[maybe_unused]] ssize_t n = ::write(g_signal_pipe[1], &c, 1);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace prism::worker;
+  CLI::App app{"prism-worker: pulls jobs from prism-server over HTTP, runs the episodes, reports per-episode records"};
+  WorkerOptions o;
+  const char* env_token = std::getenv("PRISM_WORKER_TOKEN");
+  o.token = env_token ? env_token : "";
+  std::string log_level = "info";
+  app.add_option("--server", o.server_url, "server URL")->envname("PRISM_SERVER")->capture_default_str();
+  app.add_option("--token", o.token, "worker bearer token (default: $PRISM_WORKER_TOKEN)");
+  app.add_option("--threads", o.threads, "episodes in parallel (results do not depend on it)")->check(CLI::Range(1, 256))->capture_default_str();
+  app.add_flag("--once", o.once, "run at most one job, then exit");
+  app.add_flag("--exit-when-idle", o.exit_when_idle, "exit when the server has no job to give");
+  app.add_option("--name", o.name, "worker name shown in the job table (default host:pid)");
+  app.add_option("--poll-ms", o.poll_ms, "wait between claims while the queue is empty")->check(CLI::Range(10, 600000))->capture_default_str();
+  app.add_option("--data-dir", o.assets.data_dir, "evaluation sets: <dir>/<task>-eval.h5 (made here when missing)")->capture_default_str();
+  app.add_option("--models-dir", o.assets.models_dir, "models: <dir>/<task>/wm.safetensors, prior.safetensors")->capture_default_str();
+  app.add_option("--eval-episodes", o.assets.eval_episodes, "episodes of a generated evaluation set (an existing one must match)")->check(CLI::Range(1, 1000000))->capture_default_str();
+  app.add_option("--eval-seed", o.assets.eval_seed, "seed of a generated evaluation set (an existing one must match)")->capture_default_str();
+  app.add_option("--eval-image-size", o.assets.eval_image_size, "image size of a generated evaluation set")->check(CLI::Range(8, 1024))->capture_default_str();
+  app.add_option("--test-delay-ms", o.test_delay_ms, "testing only: wait this long after each claim, heartbeating")->group("Testing");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  o.assets.collect_threads = o.threads;
+
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e%z level=%l prog=prism-worker %v");
+  spdlog::set_level(spdlog::level::from_str(log_level));
+
+  // SIGTERM/SIGINT: a handler (any thread may take the signal; libraries can start threads
+  // before main) writes one byte to a pipe; a waiting thread turns that into a stop.
+  if (::pipe2(g_signal_pipe, O_CLOEXEC) != 0) return 1;
+  struct sigaction sa = {};
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGINT, &sa, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+
+  Worker worker(o);
+  std::thread waiter([&] {
+    char sig = 0;
+    while (::read(g_signal_pipe[0], &sig, 1) < 0 && errno == EINTR) {
+    }
+    if (sig == 0) return;  // our own wake-up at exit
+    spdlog::info("event=signal signal={} action=finish_batch_and_release", static_cast<int>(sig));
+    worker.RequestStop();
+  });
+  const int rc = worker.Run();
+  const char wake = 0;
+  while (::write(g_signal_pipe[1], &wake, 1) < 0 && errno == EINTR) {
+  }
+  waiter.join();
+  return rc;
+}
