@@ -67,6 +67,7 @@ void RegisterTrain(CLI::App& app) {
   wm->add_option("--lr", w->o.lr, "AdamW learning rate")->check(CLI::PositiveNumber);
   wm->add_option("--weight-decay", w->o.weight_decay, "AdamW weight decay");
   wm->add_option("--sigreg-lambda", w->o.sigreg_lambda, "SIGReg weight lambda");
+  wm->add_option("--rollout-weight", w->o.rollout_weight, "weight of the open-loop rollout loss (0: teacher forcing only)");
   wm->add_option("--warmup", w->o.warmup_steps, "linear warm-up steps");
   wm->add_option("--seed", w->o.seed, "training seed");
   wm->add_option("--threads", w->o.threads, "torch threads (bit-reproducible at 1)")->check(CLI::Range(1, 256));

@@ -41,12 +41,12 @@ Windows MakeWindows(const EpisodeDataset& ds, int window, int stride, double val
 }
 
 struct Losses {
-  torch::Tensor pred, sigreg;
+  torch::Tensor pred, sigreg, rollout;
 };
 
 // Prediction and SIGReg losses of a batch of windows starting at `starts`.
 Losses WindowLosses(TorchWorldModel& wm, const torch::Tensor& pixels, const torch::Tensor& actions,
-                    const torch::Tensor& starts, int window, const SigRegOptions& sro) {
+                    const torch::Tensor& starts, int window, const SigRegOptions& sro, bool rollout) {
   const WorldModelConfig& c = wm->config;
   const int64_t n = starts.size(0), b = c.action_block, a = c.action_dim, h = c.history, d = c.embed_dim;
   torch::Tensor offsets = torch::arange(window, torch::kLong) * b;                        // (T)
@@ -54,18 +54,30 @@ Losses WindowLosses(TorchWorldModel& wm, const torch::Tensor& pixels, const torc
   torch::Tensor images = TorchWorldModelImpl::Preprocess(pixels.index_select(0, frame_rows.flatten()));
   torch::Tensor z = wm->Encode(images).view({n, window, d});
   torch::Tensor step_rows = torch::arange(b, torch::kLong);
-  std::vector<torch::Tensor> preds, targets;
+  std::vector<torch::Tensor> preds, targets, blocks;
   for (int k = 0; k + 1 < window; ++k) {
     std::vector<torch::Tensor> hist;
     for (int64_t j = 0; j < h; ++j) hist.push_back(z.select(1, std::max<int64_t>(0, k - (h - 1) + j)));
     torch::Tensor rows = frame_rows.select(1, k).view({-1, 1}) + step_rows.view({1, -1});  // (N, B)
-    torch::Tensor block = actions.index_select(0, rows.flatten()).view({n, b * a});
-    preds.push_back(wm->Step(torch::cat(hist, 1), block));
+    blocks.push_back(actions.index_select(0, rows.flatten()).view({n, b * a}));
+    preds.push_back(wm->Step(torch::cat(hist, 1), blocks.back()));
     targets.push_back(z.select(1, k + 1));
   }
   Losses l;
   l.pred = torch::mse_loss(torch::stack(preds), torch::stack(targets));
   l.sigreg = SigReg(z.view({n * window, d}), sro);
+  if (rollout) {
+    // Open loop from the first frame, as the planner rolls out: the predictor's own outputs
+    // become its history. Scores every step of the window against the encoded frames.
+    std::vector<torch::Tensor> zs(h, z.select(1, 0)), outs;
+    for (int k = 0; k + 1 < window; ++k) {
+      zs.push_back(wm->Step(torch::cat(std::vector<torch::Tensor>(zs.end() - h, zs.end()), 1), blocks[k]));
+      outs.push_back(zs.back());
+    }
+    l.rollout = torch::mse_loss(torch::stack(outs), torch::stack(targets));
+  } else {
+    l.rollout = torch::zeros({}, z.options());
+  }
   return l;
 }
 
@@ -115,7 +127,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
 
   const std::string stem = (std::filesystem::path(o.out).parent_path() / std::filesystem::path(o.out).stem()).string();
   std::ofstream csv(stem + ".csv");
-  csv << "epoch,step,train_pred,train_sigreg,train_total,val_pred,val_sigreg,val_total,lr,seconds\n";
+  csv << "epoch,step,train_pred,train_sigreg,train_rollout,val_pred,val_sigreg,val_rollout,val_total,lr,seconds\n";
   nlohmann::json epochs = nlohmann::json::array();
   double best = INFINITY;
   int best_epoch = -1;
@@ -125,7 +137,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
   for (int epoch = 0; epoch < o.epochs && !out_of_time; ++epoch) {
     wm->train();
     torch::Tensor perm = torch::randperm(n_train, torch::kLong);
-    double sum_pred = 0, sum_sig = 0;
+    double sum_pred = 0, sum_sig = 0, sum_roll = 0;
     long count = 0;
     ProgressBar bar("train-wm epoch " + std::to_string(epoch + 1) + "/" + std::to_string(o.epochs), steps_per_epoch, o.progress);
     for (long s = 0; s < steps_per_epoch; ++s, ++step) {
@@ -133,17 +145,19 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
       for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
       const int64_t begin = (s * o.batch) % n_train;
       torch::Tensor idx = perm.narrow(0, begin, std::min<int64_t>(o.batch, n_train - begin));
-      Losses l = WindowLosses(wm, pixels, actions, train_rows.index_select(0, idx), o.window, sro);
-      torch::Tensor loss = l.pred + o.sigreg_lambda * l.sigreg;
+      Losses l = WindowLosses(wm, pixels, actions, train_rows.index_select(0, idx), o.window, sro, o.rollout_weight > 0);
+      torch::Tensor loss = l.pred + o.sigreg_lambda * l.sigreg + o.rollout_weight * l.rollout;
       opt.zero_grad();
       loss.backward();
       torch::nn::utils::clip_grad_norm_(wm->parameters(), o.grad_clip);
       opt.step();
       sum_pred += l.pred.item<double>();
       sum_sig += l.sigreg.item<double>();
+      sum_roll += l.rollout.item<double>();
       ++count;
       char note[96];
-      std::snprintf(note, sizeof note, "pred %.4f sigreg %.3f", sum_pred / count, sum_sig / count);
+      std::snprintf(note, sizeof note, "pred %.4f sigreg %.3f rollout %.4f", sum_pred / count, sum_sig / count,
+                    sum_roll / count);
       bar.Update(s + 1, note);
       if (o.max_minutes > 0 &&
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() > 60 * o.max_minutes) {
@@ -154,34 +168,39 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
     bar.Finish();
     // Validation on a fixed subset with fixed SIGReg directions, in eval mode (BatchNorm running stats).
     wm->eval();
-    double vp = 0, vs = 0;
+    double vp = 0, vs = 0, vr = 0;
     {
       torch::NoGradGuard ng;
       torch::manual_seed(o.seed + 7777);
       const int64_t nv = val_rows.size(0);
       int chunks = 0;
       for (int64_t b = 0; b < nv; b += 256, ++chunks) {
-        Losses l = WindowLosses(wm, pixels, actions, val_rows.narrow(0, b, std::min<int64_t>(256, nv - b)), o.window, sro);
+        Losses l = WindowLosses(wm, pixels, actions, val_rows.narrow(0, b, std::min<int64_t>(256, nv - b)), o.window, sro,
+                                true);
         vp += l.pred.item<double>();
         vs += l.sigreg.item<double>();
+        vr += l.rollout.item<double>();
       }
       vp /= chunks;
       vs /= chunks;
+      vr /= chunks;
       torch::manual_seed(o.seed + 1000 + static_cast<uint64_t>(epoch));  // training draws stay seeded after val
     }
-    const double vt = vp + o.sigreg_lambda * vs, tp = sum_pred / std::max(1L, count), ts = sum_sig / std::max(1L, count);
+    // Checkpoints are chosen by the training objective on validation windows.
+    const double vt = vp + o.sigreg_lambda * vs + o.rollout_weight * vr, tp = sum_pred / std::max(1L, count), ts = sum_sig / std::max(1L, count);
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-    csv << epoch + 1 << "," << step << "," << tp << "," << ts << "," << tp + o.sigreg_lambda * ts << "," << vp << "," << vs
+    const double tr_roll = sum_roll / std::max(1L, count);
+    csv << epoch + 1 << "," << step << "," << tp << "," << ts << "," << tr_roll << "," << vp << "," << vs << "," << vr
         << "," << vt << "," << WarmupCosine(o.lr, step, o.warmup_steps, total_steps) << "," << secs << "\n";
     csv.flush();
-    epochs.push_back({{"epoch", epoch + 1}, {"train_pred", tp}, {"train_sigreg", ts}, {"val_pred", vp}, {"val_sigreg", vs},
-                      {"val_total", vt}, {"seconds", secs}});
+    epochs.push_back({{"epoch", epoch + 1}, {"train_pred", tp}, {"train_sigreg", ts}, {"train_rollout", tr_roll},
+                      {"val_pred", vp}, {"val_sigreg", vs}, {"val_rollout", vr}, {"val_total", vt}, {"seconds", secs}});
     ex.push_back(epoch + 1);
-    tr.push_back(tp + o.sigreg_lambda * ts);
+    tr.push_back(tp + o.sigreg_lambda * ts + o.rollout_weight * tr_roll);
     va.push_back(vt);
     if (o.progress)
-      std::fprintf(stderr, "epoch %d: train %.4f (pred %.4f, sigreg %.3f)  val %.4f (pred %.4f, sigreg %.3f)\n", epoch + 1,
-                   tp + o.sigreg_lambda * ts, tp, ts, vt, vp, vs);
+      std::fprintf(stderr, "epoch %d: train pred %.4f sigreg %.3f rollout %.4f | val %.4f (pred %.4f, sigreg %.3f, rollout %.4f)\n",
+                   epoch + 1, tp, ts, tr_roll, vt, vp, vs, vr);
     if (vt < best) {
       best = vt;
       best_epoch = epoch + 1;
@@ -195,6 +214,9 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
                              {"batch", o.batch},
                              {"lr", o.lr},
                              {"sigreg_lambda", o.sigreg_lambda},
+                             {"rollout_weight", o.rollout_weight},
+                             {"window", o.window},
+                             {"val_rollout", vr},
                              {"val_pred", vp},
                              {"val_sigreg", vs},
                              {"val_total", vt},
@@ -211,7 +233,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
   LinePlotOptions po;
   po.title = "world model: " + o.data;
   po.x_label = "epoch";
-  po.y_label = "loss (pred + lambda sigreg)";
+  po.y_label = "loss (pred + lambda sigreg + w rollout)";
   po.log_y = true;
   PRISM_RETURN_IF_ERROR(WriteLinePlot(stem + ".png", {{"train", ex, tr}, {"val", ex, va}}, po));
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();

@@ -21,10 +21,13 @@ struct WorldModelTrainOptions {
   int epochs = 10;
   int steps_per_epoch = 0;  // 0: one pass over all training windows
   int batch = 64;           // windows per step
-  int window = 4;           // frames per window (history + 1 at the default history 3)
+  int window = 6;           // frames per window: 5 predictions, the planning horizon H
   double lr = 1e-3;
   double weight_decay = 1e-3;
   double sigreg_lambda = 0.09;
+  // Weight of an open-loop rollout loss over the window (0 = the plain LeWM recipe). The
+  // planner scores 5-step open-loop rollouts, which teacher forcing alone never trains.
+  double rollout_weight = 1.0;
   int sigreg_directions = 1024;
   int warmup_steps = 200;
   double grad_clip = 1.0;
