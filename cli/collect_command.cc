@@ -57,7 +57,7 @@ void RegisterCollect(CLI::App& app) {
   cmd->add_option("--workers", a->o.workers, "episodes collected in parallel (the file is the same for any value)")
       ->check(CLI::Range(1, 256));
   cmd->add_option("--max-steps", a->o.max_steps, "step limit per episode (default: pusht 300, cube 200)")->check(CLI::Range(1, 100000));
-  cmd->add_option("--noise", a->o.action_noise, "expert action noise std (default: pusht 0, cube 0.1)")->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--noise", a->o.action_noise, "expert action noise std (default: pusht 0.2, cube 0.1)")->check(CLI::Range(0.0, 10.0));
   cmd->add_flag("--json", a->json, "print a JSON summary on stdout");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
   cmd->callback([a] { SetExitCode(RunCollect(*a)); });

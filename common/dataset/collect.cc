@@ -21,7 +21,7 @@ nlohmann::json CollectSummary::ToJson() const {
 }
 
 int DefaultMaxSteps(const std::string& task) { return task == "cube" ? 200 : 300; }
-double DefaultActionNoise(const std::string& task) { return task == "cube" ? 0.1 : 0.0; }
+double DefaultActionNoise(const std::string& task) { return task == "cube" ? 0.1 : 0.2; }
 
 Status CollectEpisode(Task& task, Expert& expert, uint64_t seed, int episode, int image_size, int max_steps,
                       Episode* out) {

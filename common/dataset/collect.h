@@ -28,7 +28,7 @@ struct CollectOptions {
   int image_size = 64;
   int workers = 1;
   int max_steps = 0;          // 0: the task's default (pusht 300, cube 200)
-  double action_noise = -1;   // < 0: the task's default (pusht 0, cube 0.1)
+  double action_noise = -1;   // < 0: the task's default (pusht 0.2, cube 0.1: diverse data for the world model)
   bool progress = true;
   const std::atomic<bool>* cancel = nullptr;  // set to stop early (the output is then not written)
 };
