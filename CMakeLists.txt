@@ -64,6 +64,8 @@ add_subdirectory(cli)
 add_subdirectory(common/stats)
 add_subdirectory(server)
 add_subdirectory(worker)
+# The experiment suite (issue 6): prism reproduce, prism nightly.
+add_subdirectory(experiments)
 
 if(PRISM_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

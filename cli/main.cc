@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   prism::cli::RegisterBench(app);
   prism::cli::RegisterCollect(app);
   prism::cli::RegisterEval(app);
+  prism::cli::RegisterReproduce(app);
+  prism::cli::RegisterNightly(app);
 #ifdef PRISM_WITH_TRAINING
   prism::cli::RegisterTrain(app);
 #endif

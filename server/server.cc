@@ -63,6 +63,7 @@ Status Server::Run() {
     return Status(StatusCode::kUnavailable, "cannot bind " + config_.host + ":" + std::to_string(port) +
                                                 " (in use, or not an address of this machine?)");
   }
+  bound_port_ = port;
   if (!config_.port_file.empty()) {
     const std::string tmp = config_.port_file + ".tmp";
     {

@@ -42,6 +42,8 @@ class Server {
   // Asks Run() to stop accepting, finish in-flight requests and return.
   // Safe from any thread (e.g. a signal-waiting thread), before or during Run().
   void Stop();
+  // The port Run() bound (useful with port 0); -1 until it has bound.
+  int port() const { return bound_port_.load(); }
 
  private:
   explicit Server(ServerConfig config) : config_(std::move(config)) {}
@@ -52,6 +54,7 @@ class Server {
   httplib::Server http_;
   std::atomic<bool> stopping_{false};
   std::atomic<bool> listen_done_{false};
+  std::atomic<int> bound_port_{-1};
   std::thread reaper_;
 };
 

@@ -215,7 +215,7 @@ StatusOr<SweepPlan> ValidateAndPlan(const json& spec, const SweepLimits& limits,
     else
       seeds = {json(0)};
     if (g.contains("s"))
-      scales = c.Axis(g["s"], "/grid/s", [&](const json& v, const std::string& p) { return c.Number(v, p, 0.0, 1000.0); });
+      scales = c.Axis(g["s"], "/grid/s", [&](const json& v, const std::string& p) { return c.Number(v, p, 0.0, 1e6); });
     else
       scales = {json(base.prior_scale)};
   }

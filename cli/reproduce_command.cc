@@ -1,0 +1,221 @@
+// prism reproduce: run the paper's experiments (bench/sweeps/*.json) on a server and write
+// docs/REPRODUCTION.md (tables beside the paper's, paired statistics, plots, claims).
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
+#include <spdlog/spdlog.h>
+
+#include "cli/commands.h"
+#include "experiments/experiment_file.h"
+#include "experiments/latency.h"
+#include "experiments/local_cluster.h"
+#include "experiments/provenance.h"
+#include "experiments/reproduction_report.h"
+#include "experiments/sweep_runner.h"
+
+namespace prism::cli {
+namespace {
+
+namespace ex = prism::experiments;
+using nlohmann::json;
+
+struct ReproduceArgs {
+  std::string server, token_file, only, sweeps_dir = "bench/sweeps", paper = "bench/paper-numbers.json",
+                                        out = "docs/REPRODUCTION.md", db = "var/reproduce.db", models_dir = "models",
+                                        data_dir = "data", from;
+  int episodes = 0, workers = 0;
+  double timeout_s = 0;
+  bool no_bench = false, json = false, quiet = false, verbose = false;
+  std::string command_line;
+};
+
+int Fail(const std::string& msg, int code = 2) {
+  std::cerr << "prism reproduce: " << msg << "\n";
+  return code;
+}
+
+StatusOr<json> ReadJsonFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return NotFound("cannot open '" + path + "'");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  json j = json::parse(ss.str(), nullptr, false);
+  if (j.is_discarded()) return InvalidArgument("'" + path + "' is not valid JSON");
+  return j;
+}
+
+Status WriteFile(const std::string& path, const std::string& text) {
+  std::error_code ec;
+  const auto parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+    if (!out) return FailedPrecondition("cannot write '" + tmp + "'");
+  }
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) return FailedPrecondition("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
+  return Status::Ok();
+}
+
+std::string ReadToken(const std::string& file, const char* env) {
+  if (!file.empty()) {
+    std::ifstream in(file);
+    std::string t;
+    std::getline(in, t);
+    return t;
+  }
+  const char* e = std::getenv(env);
+  return e ? e : "";
+}
+
+int RunReproduce(const ReproduceArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!a.verbose) spdlog::set_level(spdlog::level::warn);
+  auto experiments = ex::LoadExperiments(a.sweeps_dir, a.only);
+  if (!experiments.ok()) return Fail(experiments.status().message());
+  auto paper = ReadJsonFile(a.paper);
+  if (!paper.ok()) return Fail("--paper: " + paper.status().message());
+
+  const std::string out_dir = std::filesystem::path(a.out).parent_path().string();
+  const std::string plots_rel = "reproduction";
+  const std::string data_dir = (out_dir.empty() ? std::string(".") : out_dir) + "/" + plots_rel;
+
+  json run = {{"commit", PRISM_GIT_COMMIT}, {"date", ex::UtcNow()}, {"machine", ex::MachineDescription()},
+              {"command", a.command_line}, {"experiments", json::array()}, {"episodes", a.episodes > 0 ? json(a.episodes) : json(50)}};
+  json models = json::object();
+  for (const std::string task : {"pusht", "cube"}) models[task] = ex::ModelDigest(a.models_dir + "/" + task);
+  run["models"] = models;
+  for (const auto& e : *experiments) run["experiments"].push_back(e.name);
+
+  ex::OutcomeTable outcomes;
+  if (!a.from.empty()) {
+    auto j = ReadJsonFile(a.from);
+    if (!j.ok()) return Fail("--from: " + j.status().message());
+    auto t = ex::OutcomeTable::FromJson(*j);
+    if (!t.ok()) return Fail("--from '" + a.from + "': " + t.status().message());
+    outcomes = std::move(*t);
+    auto saved = ReadJsonFile(data_dir + "/run.json");
+    if (saved.ok()) run = *saved;  // keep the provenance of the run that produced the outcomes
+  } else {
+    std::vector<ex::SweepRun> runs;
+    const std::string tag = std::string(" @") + PRISM_GIT_COMMIT + " models pusht:" + models["pusht"].get<std::string>() +
+                            " cube:" + models["cube"].get<std::string>();
+    for (const auto& e : *experiments)
+      for (const json& s : e.sweeps) {
+        ex::SweepRun r;
+        r.spec = s;
+        if (a.episodes > 0) r.spec["episodes"] = a.episodes;
+        r.spec["name"] = s["name"].get<std::string>() + tag;
+        r.variant = ex::PlannerVariant(s);
+        runs.push_back(r);
+      }
+    ex::LocalClusterOptions lo;
+    lo.db_path = a.db;
+    lo.workers = a.workers > 0 ? a.workers : std::max(1u, std::thread::hardware_concurrency());
+    lo.assets.models_dir = a.models_dir;
+    lo.assets.data_dir = a.data_dir;
+    const std::string token = ReadToken(a.token_file, "PRISM_SUBMIT_TOKEN");
+    auto target = ex::OpenSweepTarget(a.server, token, lo);
+    if (!target.ok()) return Fail(target.status().message());
+    if (!a.quiet)
+      std::cerr << "prism reproduce: " << runs.size() << " sweeps from " << experiments->size() << " experiment files on "
+                << (a.server.empty() ? "an embedded server with " + std::to_string(lo.workers) + " workers (" + a.db + ")" : a.server)
+                << "\n";
+    ex::WaitOptions wo;
+    wo.progress = !a.quiet;
+    wo.timeout_s = a.timeout_s;
+    auto done = ex::RunSweeps(*target->client, runs, wo);
+    if (!done.ok()) return Fail(done.status().message(), 1);
+    target->cluster.reset();  // stop the embedded workers before timing plan calls
+    outcomes = std::move(done->outcomes);
+    bool reused = false;
+    long total = 0;
+    for (const auto& s : done->sweeps) {
+      reused |= !s.value("created", true);
+      total += s.value("episodes", 0L);
+    }
+    run["sweeps"] = done->sweeps;
+    run["sweeps_seconds"] = done->seconds;
+    run["reused"] = reused;
+    run["episodes_total"] = total;
+    run["workers"] = a.server.empty() ? lo.workers : 0;
+    run["server"] = a.server.empty() ? "embedded" : a.server;
+    if (!a.no_bench) {
+      if (!a.quiet) std::cerr << "prism reproduce: timing plan calls (prism bench plan, K = 128)\n";
+      auto bench = ex::BenchPlanLatency(a.models_dir, {"pusht", "cube"});
+      if (!bench.ok()) return Fail("plan benchmark: " + bench.status().message(), 1);
+      run["plan_bench"] = *bench;
+    }
+    run["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+
+  ex::ReportInputs in;
+  in.outcomes = &outcomes;
+  in.paper = *paper;
+  in.run = run;
+  in.plots_dir = plots_rel;
+  const ex::Report rep = ex::BuildReproductionReport(in);
+  if (Status s = WriteFile(a.out, rep.markdown); !s.ok()) return Fail(s.message(), 1);
+  for (const auto& [rel, text] : rep.files)
+    if (Status s = WriteFile((out_dir.empty() ? std::string(".") : out_dir) + "/" + rel, text); !s.ok()) return Fail(s.message(), 1);
+  if (a.from.empty()) {
+    if (Status s = WriteFile(data_dir + "/outcomes.json", outcomes.ToJson().dump() + "\n"); !s.ok()) return Fail(s.message(), 1);
+    if (Status s = WriteFile(data_dir + "/run.json", run.dump(2) + "\n"); !s.ok()) return Fail(s.message(), 1);
+  }
+  if (a.json) {
+    std::cout << json({{"out", a.out}, {"run", run}, {"claims", rep.claims}}).dump(2) << "\n";
+  } else if (!a.quiet) {
+    std::cerr << "prism reproduce: wrote " << a.out << " (+ " << rep.files.size() << " plots in " << data_dir << ")\n";
+    for (const auto& c : rep.claims) std::cout << "  [" << c["verdict"].get<std::string>() << "] " << c["claim"].get<std::string>() << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+void RegisterReproduce(CLI::App& app) {
+  auto a = std::make_shared<ReproduceArgs>();
+  auto* c = app.add_subcommand("reproduce",
+                               "Run the paper's experiments (bench/sweeps/*.json) as sweeps and write docs/REPRODUCTION.md");
+  c->footer(
+      "Without --server, starts an embedded prism-server (SQLite file --db) and --workers in-process workers; an\n"
+      "interrupted run resumes from --db (same commit and models => the same sweeps). Writes the document, its\n"
+      "SVG plots, outcomes.json (every episode's outcome) and run.json next to it. --from OUTCOMES rebuilds the\n"
+      "document from a saved outcomes.json without running anything.");
+  c->add_option("--server", a->server, "URL of a running prism-server (default: start an embedded one)");
+  c->add_option("--token-file", a->token_file, "file holding the submitter token (default: $PRISM_SUBMIT_TOKEN)");
+  c->add_option("--only", a->only, "comma-separated experiment names (main, variance, planner, prior_scale, sigma_floor)");
+  c->add_option("--episodes", a->episodes, "episodes per seed in every sweep (default: the files', 50)")->check(CLI::Range(1, 100000));
+  c->add_option("--sweeps", a->sweeps_dir, "directory of experiment files")->capture_default_str();
+  c->add_option("--paper", a->paper, "the paper's numbers")->capture_default_str();
+  c->add_option("--out", a->out, "the document to write")->capture_default_str();
+  c->add_option("--db", a->db, "embedded server: SQLite file")->capture_default_str();
+  c->add_option("--workers", a->workers, "embedded server: in-process workers (default: one per core)")->check(CLI::Range(1, 256));
+  c->add_option("--models-dir", a->models_dir, "embedded workers: models root (<dir>/<task>/)")->capture_default_str();
+  c->add_option("--data-dir", a->data_dir, "embedded workers: evaluation sets (<dir>/<task>-eval.h5, made if missing)")
+      ->capture_default_str();
+  c->add_option("--from", a->from, "rebuild the document from this outcomes.json instead of running");
+  c->add_option("--timeout", a->timeout_s, "give up after this many seconds (0: never)");
+  c->add_flag("--no-bench", a->no_bench, "skip the plan-call benchmark");
+  c->add_flag("--json", a->json, "print the run and the claims as JSON on stdout");
+  c->add_flag("--quiet", a->quiet, "no progress output");
+  c->add_flag("--verbose", a->verbose, "log the embedded server's and workers' events");
+  c->callback([a, c] {
+    a->command_line = "prism reproduce";
+    for (const auto* o : c->get_options())
+      if (o->count() > 0 && o->get_name() != "--help") {
+        a->command_line += " " + o->get_name();
+        if (o->get_expected_min() > 0) a->command_line += " " + o->as<std::string>();
+      }
+    SetExitCode(RunReproduce(*a));
+  });
+}
+
+}  // namespace prism::cli

@@ -1,0 +1,482 @@
+#include "experiments/reproduction_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <sstream>
+#include <vector>
+
+#include "common/planning/method.h"
+#include "common/stats/stats.h"
+#include "experiments/svg_plot.h"
+
+namespace prism::experiments {
+
+using nlohmann::json;
+
+CellKey MakeKey(const std::string& task, const std::string& method, int K, double s, const std::string& variant) {
+  CellKey k{task, method, K, s, variant};
+  auto m = ParseMethod(method);
+  if (method == "bc") {
+    k.K = 0;
+    k.s = 0;
+  } else if (!m.ok() || !MethodUsesPrior(*m)) {
+    k.s = 0;
+  }
+  return k;
+}
+
+namespace {
+
+const std::vector<std::string> kTasks = {"pusht", "cube"};
+const std::vector<int> kKs = {32, 64, 128};
+
+std::string TaskName(const std::string& t) { return t == "pusht" ? "PushT" : t == "cube" ? "Cube" : t; }
+
+std::string MethodName(const std::string& m) {
+  static const std::map<std::string, std::string> names = {
+      {"bc", "BC-only (prior mean)"}, {"mppi", "Vanilla MPPI"}, {"mppi_warm", "Warm-start MPPI"},
+      {"prism_mppi", "PRISM-MPPI"},   {"prism_cem", "PRISM-CEM"}, {"cem", "CEM"}, {"oracle_mppi", "Oracle MPPI"}};
+  auto it = names.find(m);
+  return it == names.end() ? m : it->second;
+}
+
+std::string Fmt(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+std::string P(double p) { return p < 1e-4 ? Fmt("%.1e", p) : Fmt("%.2g", p); }
+std::string Pp(double diff) { return Fmt("%+.1f pp", 100 * diff); }
+
+std::string Ours(const CellOutcomes* c) {
+  if (!c) return "-";
+  const MeanStd r = c->Rate();
+  if (r.n < 2) return Fmt("%.0f", 100 * r.mean);
+  return Fmt("%.0f", 100 * r.mean) + " ± " + Fmt("%.0f", 100 * r.std);
+}
+
+// The paper's number for task/method/K ("-" where the paper has none).
+std::string Paper(const json& paper, const std::string& task, const std::string& method, int K) {
+  const json* p = &paper;
+  for (const std::string& k : {std::string("success"), task, method}) {
+    if (!p->contains(k)) return "";
+    p = &(*p)[k];
+  }
+  const std::string kk = method == "bc" ? "-" : std::to_string(K);
+  if (!p->contains(kk)) return "";
+  const json& v = (*p)[kk];
+  return Fmt("%.0f", v[0].get<double>()) + " ± " + Fmt("%.0f", v[1].get<double>());
+}
+
+std::string Both(const OutcomeTable& t, const json& paper, const std::string& task, const std::string& method, int K) {
+  const std::string ours = Ours(t.Find(MakeKey(task, method, K)));
+  const std::string theirs = Paper(paper, task, method, K);
+  return theirs.empty() ? ours : ours + " (" + theirs + ")";
+}
+
+double MedianOf(const std::vector<double>& v) { return Median(v); }
+
+enum class Verdict { kHolds, kFails, kInconclusive, kMissing };
+
+std::string VerdictName(Verdict v) {
+  switch (v) {
+    case Verdict::kHolds: return "holds";
+    case Verdict::kFails: return "does not hold";
+    case Verdict::kInconclusive: return "inconclusive";
+    case Verdict::kMissing: return "not run";
+  }
+  return "?";
+}
+
+enum class Rule { kBeats, kAtLeast, kWithin };
+
+struct Check {
+  std::string label;  // "PushT K=32"
+  Verdict verdict = Verdict::kMissing;
+  std::string evidence;
+  json comparison;
+};
+
+Check RunCheck(const OutcomeTable& t, const std::string& label, const CellKey& a, const CellKey& b, Rule rule, double alpha,
+               double within) {
+  Check c;
+  c.label = label;
+  const CellOutcomes* ca = t.Find(a);
+  const CellOutcomes* cb = t.Find(b);
+  if (!ca || !cb) {
+    c.evidence = label + ": not run";
+    return c;
+  }
+  const Comparison cmp = Compare(*ca, *cb);
+  if (cmp.episodes == 0) {
+    c.evidence = label + ": no matched episodes";
+    return c;
+  }
+  const double p = cmp.mcnemar.p_value;
+  const double d = cmp.diff;
+  switch (rule) {
+    case Rule::kBeats:
+      c.verdict = d > 0 && p < alpha ? Verdict::kHolds : d <= 0 ? Verdict::kFails : Verdict::kInconclusive;
+      break;
+    case Rule::kAtLeast:
+      c.verdict = d >= 0 ? Verdict::kHolds : p < alpha ? Verdict::kFails : Verdict::kInconclusive;
+      break;
+    case Rule::kWithin:
+      c.verdict = std::fabs(d) <= within ? Verdict::kHolds : p < alpha ? Verdict::kFails : Verdict::kInconclusive;
+      break;
+  }
+  c.evidence = label + " " + Fmt("%.0f", 100 * ca->Rate().mean) + " vs " + Fmt("%.0f", 100 * cb->Rate().mean) + " (" + Pp(d) +
+               ", p=" + P(p) + ")";
+  c.comparison = cmp.ToJson();
+  c.comparison["a"] = a.ToString();
+  c.comparison["b"] = b.ToString();
+  c.comparison["verdict"] = VerdictName(c.verdict);
+  return c;
+}
+
+Verdict Combine(const std::vector<Check>& checks) {
+  bool any_missing = false, any_fail = false, all_hold = true;
+  for (const auto& c : checks) {
+    any_missing |= c.verdict == Verdict::kMissing;
+    any_fail |= c.verdict == Verdict::kFails;
+    all_hold &= c.verdict == Verdict::kHolds;
+  }
+  if (any_fail) return Verdict::kFails;
+  if (any_missing) return Verdict::kMissing;
+  return all_hold ? Verdict::kHolds : Verdict::kInconclusive;
+}
+
+struct ClaimRow {
+  std::string claim;
+  Verdict verdict;
+  std::string evidence;
+  json comparisons = json::array();
+};
+
+ClaimRow MakeClaim(const std::string& claim, const std::vector<Check>& checks) {
+  ClaimRow r{claim, Combine(checks), "", json::array()};
+  for (const auto& c : checks) {
+    r.evidence += (r.evidence.empty() ? "" : "; ") + c.evidence;
+    if (!c.comparison.is_null()) r.comparisons.push_back(c.comparison);
+  }
+  return r;
+}
+
+// Parses a variant string's sigma_floor (nullopt when it has none).
+std::optional<double> FloorOf(const std::string& variant) {
+  json v = json::parse(variant, nullptr, false);
+  if (v.is_discarded() || !v.is_object() || !v.contains("sigma_floor")) return std::nullopt;
+  return v["sigma_floor"].get<double>();
+}
+
+std::string SuccessTable(const OutcomeTable& t, const json& paper, const std::vector<std::string>& methods) {
+  std::ostringstream o;
+  o << "| method | PushT K=32 | K=64 | K=128 | Cube K=32 | K=64 | K=128 |\n| --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const auto& m : methods) {
+    o << "| " << MethodName(m);
+    for (const auto& task : kTasks)
+      for (int K : kKs) {
+        if (m == "bc" && K != 32) o << " | ″";
+        else o << " | " << Both(t, paper, task, m, K);
+      }
+    o << " |\n";
+  }
+  return o.str();
+}
+
+}  // namespace
+
+Report BuildReproductionReport(const ReportInputs& in) {
+  const OutcomeTable& t = *in.outcomes;
+  const json& paper = in.paper;
+  const json& run = in.run;
+  Report rep;
+  std::ostringstream md;
+
+  md << "# Reproducing the paper's experiments\n\n";
+  md << "Generated by `" << run.value("command", "prism reproduce") << "` — do not edit by hand; re-run it.\n\n";
+  md << "| | |\n| --- | --- |\n";
+  md << "| date | " << run.value("date", "?") << " |\n";
+  md << "| commit | " << run.value("commit", "?") << " |\n";
+  if (run.contains("models"))
+    for (const auto& [task, digest] : run["models"].items()) md << "| models/" << task << " | " << digest.get<std::string>() << " |\n";
+  md << "| machine | " << run.value("machine", "?") << " |\n";
+  md << "| experiments | " << run.value("experiments", json::array()).dump() << " |\n";
+  md << "| episodes per seed | " << run.value("episodes", json(nullptr)).dump() << " (seeds 0, 1, 42 as in the paper) |\n";
+  if (run.contains("wall_seconds"))
+    md << "| wall time of the run | " << Fmt("%.1f", run["wall_seconds"].get<double>() / 60.0) << " min (" << run.value("workers", 0)
+       << " workers; " << run.value("episodes_total", 0) << " episodes"
+       << (run.value("reused", false) ? "; some sweeps were already in the database and were reused" : "") << ") |\n";
+  md << "\nNumbers are success rates in percent, **mean ± std over seeds** of the per-seed rate; the paper's number "
+        "is in brackets. Protocol: `../shared/reference/protocol.md` section 4 (goal 25 steps ahead, budget 50 steps), "
+        "planner J = 30, H = 5, action block 5, temperature 0.5, s = 1, σ floor 0.05 unless a table says otherwise. "
+        "The world models are this project's own (`models/<task>/card.md`), not LeWM's, so absolute numbers are "
+        "expected to differ; the claims below are about differences between methods on the same model.\n\n";
+  if (t.repeats() > 0)
+    md << "Determinism check: " << t.repeats() << " episodes were run twice (cells shared by two experiments); "
+       << t.conflicts() << " of them differed.\n\n";
+
+  // ---- Table 1
+  md << "## 1. Main result (paper Table 1)\n\n" << SuccessTable(t, paper, {"bc", "mppi", "prism_mppi"});
+  md << "\nDiffusion Policy and the DINO-WM-style encoder ablation of the paper's Table 1 are not part of this system.\n\n";
+  for (const auto& task : kTasks) {
+    PlotSpec p;
+    p.title = TaskName(task) + ": success rate against K";
+    p.x_label = "K (candidates per iteration)";
+    p.log_x = true;
+    for (const std::string m : {"mppi", "mppi_warm", "prism_mppi", "prism_cem"}) {
+      PlotSeries s{MethodName(m), {}, {}, {}};
+      for (int K : kKs)
+        if (const CellOutcomes* c = t.Find(MakeKey(task, m, K))) {
+          s.x.push_back(K);
+          s.y.push_back(c->Rate().mean);
+          s.err.push_back(c->Rate().std);
+        }
+      if (!s.x.empty()) p.series.push_back(s);
+    }
+    if (const CellOutcomes* c = t.Find(MakeKey(task, "bc", 0))) p.references.push_back({"BC-only", c->Rate().mean});
+    if (p.series.empty()) continue;
+    const std::string file = in.plots_dir + "/success-vs-K-" + task + ".svg";
+    rep.files[file] = RenderSvg(p);
+    md << "![" << p.title << "](" << file << ")\n";
+  }
+  md << "\n### Paired statistics against vanilla MPPI (same task and K)\n\n"
+        "diff = mean over seeds of (method − vanilla); paired t over the seeds; McNemar's exact test over the matched "
+        "episodes (same seed and episode index = same start and goal; a/b = episodes only the method / only vanilla "
+        "solved).\n\n| task | K | method | ours | vanilla | diff | paired t (p) | McNemar a/b (p) |\n"
+        "| --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const auto& task : kTasks)
+    for (int K : kKs)
+      for (const std::string m : {"bc", "mppi_warm", "prism_mppi", "prism_cem"}) {
+        const CellOutcomes* a = t.Find(MakeKey(task, m, K));
+        const CellOutcomes* b = t.Find(MakeKey(task, "mppi", K));
+        if (!a || !b) continue;
+        const Comparison c = Compare(*a, *b);
+        md << "| " << TaskName(task) << " | " << K << " | " << MethodName(m) << " | " << Ours(a) << " | " << Ours(b) << " | "
+           << Pp(c.diff) << " | "
+           << (c.t ? (c.t->t ? Fmt("%.2f", *c.t->t) : std::string("n/a")) + " (" + P(c.t->p_value) + ")" : std::string("-"))
+           << " | " << c.mcnemar.b << "/" << c.mcnemar.c << " (" << P(c.mcnemar.p_value) << ") |\n";
+      }
+
+  // ---- Table 2
+  md << "\n## 2. Variance ablation (paper Table 2)\n\n";
+  md << "| method | PushT K=32 | K=64 | K=128 | Cube K=32 | K=64 | K=128 | ms per plan call, Cube K=128 (paper, RTX 5090) |\n"
+        "| --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const std::string m : {"mppi", "mppi_warm", "prism_mppi"}) {
+    md << "| " << MethodName(m);
+    for (const auto& task : kTasks)
+      for (int K : kKs) md << " | " << Both(t, paper, task, m, K);
+    const CellOutcomes* c = t.Find(MakeKey("cube", m, 128));
+    std::string paper_ms;
+    if (paper.contains("ms_per_plan_cube_k128") && paper["ms_per_plan_cube_k128"].contains(m)) {
+      const json& v = paper["ms_per_plan_cube_k128"][m];
+      paper_ms = " (" + Fmt("%.1f", v[0].get<double>()) + " ± " + Fmt("%.1f", v[1].get<double>()) + ")";
+    }
+    md << " | " << (c && !c->ms_per_plan.empty() ? Fmt("%.1f", MedianOf(c->ms_per_plan)) : std::string("-")) << paper_ms << " |\n";
+  }
+  md << "\nms per plan call: the median over episodes of each episode's mean plan-call time, measured inside the "
+        "workers on one CPU core each (encode + prior head + fusion + J iterations over K candidates).\n";
+  if (run.contains("plan_bench") && !run["plan_bench"].empty()) {
+    md << "\n`prism bench plan` on the shipped models in the same run (one core, 30 timed calls):\n\n"
+          "| task | method | K | ms per plan call (median) | prior head + fusion (ms, median) | FLOP efficiency |\n"
+          "| --- | --- | --- | --- | --- | --- |\n";
+    for (const auto& [task, b] : run["plan_bench"].items())
+      md << "| " << TaskName(task) << " | " << b.value("method", "?") << " | " << b.value("K", 0) << " | "
+         << Fmt("%.1f", b.value("ms_per_plan_median", 0.0)) << " | " << Fmt("%.3f", b.value("ms_prior_and_fusion_median", 0.0))
+         << " | " << Fmt("%.2f", b.value("flop_efficiency", 0.0)) << " |\n";
+  }
+
+  // ---- Table 3
+  md << "\n## 3. Planner ablation: frozen vs adaptive σ (paper Table 3)\n\n" << SuccessTable(t, paper, {"prism_cem", "prism_mppi"});
+  md << "\n| task | K | PRISM-MPPI − PRISM-CEM | paired t (p) | McNemar (p) |\n| --- | --- | --- | --- | --- |\n";
+  for (const auto& task : kTasks)
+    for (int K : kKs) {
+      const CellOutcomes* a = t.Find(MakeKey(task, "prism_mppi", K));
+      const CellOutcomes* b = t.Find(MakeKey(task, "prism_cem", K));
+      if (!a || !b) continue;
+      const Comparison c = Compare(*a, *b);
+      md << "| " << TaskName(task) << " | " << K << " | " << Pp(c.diff) << " | "
+         << (c.t ? (c.t->t ? Fmt("%.2f", *c.t->t) : std::string("n/a")) + " (" + P(c.t->p_value) + ")" : std::string("-")) << " | "
+         << P(c.mcnemar.p_value) << " |\n";
+    }
+
+  // ---- Prior-scale sweep
+  md << "\n## 4. Prior-scale sweep, K = 128 (paper Appendix, Figure: asymptote)\n\n";
+  std::set<double> scales;
+  for (const auto& [k, c] : t.cells())
+    if (k.method == "prism_mppi" && k.K == 128 && k.variant == "{}") scales.insert(k.s);
+  if (scales.size() > 1) {
+    md << "| s |";
+    for (const auto& task : kTasks) md << " " << TaskName(task) << " |";
+    md << "\n| --- |";
+    for (size_t i = 0; i < kTasks.size(); ++i) md << " --- |";
+    md << "\n";
+    for (double s : scales) {
+      md << "| " << Fmt("%g", s) << " |";
+      for (const auto& task : kTasks) md << " " << Ours(t.Find(MakeKey(task, "prism_mppi", 128, s))) << " |";
+      md << "\n";
+    }
+    md << "| vanilla MPPI (reference) |";
+    for (const auto& task : kTasks) md << " " << Both(t, paper, task, "mppi", 128) << " |";
+    md << "\n| BC-only (reference) |";
+    for (const auto& task : kTasks) md << " " << Both(t, paper, task, "bc", 0) << " |";
+    md << "\n\nThe paper: single peak near s ≈ 0.3–1; at s = 1e4 within ~2 points of vanilla (Cube 43 vs 44, PushT 59 vs 57).\n\n";
+    for (const auto& task : kTasks) {
+      PlotSpec p;
+      p.title = TaskName(task) + ": PRISM-MPPI success against prior scale s (K = 128)";
+      p.x_label = "prior scale s";
+      p.log_x = true;
+      PlotSeries s{"PRISM-MPPI", {}, {}, {}};
+      for (double sc : scales)
+        if (const CellOutcomes* c = t.Find(MakeKey(task, "prism_mppi", 128, sc))) {
+          s.x.push_back(sc);
+          s.y.push_back(c->Rate().mean);
+          s.err.push_back(c->Rate().std);
+        }
+      if (s.x.empty()) continue;
+      p.series.push_back(s);
+      if (const CellOutcomes* c = t.Find(MakeKey(task, "mppi", 128))) p.references.push_back({"vanilla MPPI", c->Rate().mean});
+      if (const CellOutcomes* c = t.Find(MakeKey(task, "bc", 0))) p.references.push_back({"BC-only", c->Rate().mean});
+      const std::string file = in.plots_dir + "/success-vs-s-" + task + ".svg";
+      rep.files[file] = RenderSvg(p);
+      md << "![" << p.title << "](" << file << ")\n";
+    }
+  } else {
+    md << "Not run (`prism reproduce --only prior_scale`).\n";
+  }
+
+  // ---- Sigma floor
+  md << "\n## 5. σ-floor sweep (paper Appendix: robustness to the variance floor)\n\n";
+  std::set<double> floors;
+  for (const auto& [k, c] : t.cells())
+    if (auto f = FloorOf(k.variant)) floors.insert(*f);
+  if (!floors.empty()) {
+    md << "| σ floor | PushT PRISM-MPPI K=32 | PushT PRISM-CEM K=32 | PushT PRISM-MPPI K=128 | PushT PRISM-CEM K=128 "
+          "| Cube PRISM-MPPI K=32 | Cube PRISM-CEM K=32 | Cube PRISM-MPPI K=128 | Cube PRISM-CEM K=128 |\n"
+          "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+    for (double f : floors) {
+      const std::string v = json({{"sigma_floor", f}}).dump();
+      md << "| " << Fmt("%g", f);
+      for (const auto& task : kTasks)
+        for (int K : {32, 128})
+          for (const std::string m : {"prism_mppi", "prism_cem"}) md << " | " << Ours(t.Find(MakeKey(task, m, K, 1.0, v)));
+      md << " |\n";
+    }
+    md << "\nThe paper reports no numbers for this sweep, only that the low-budget PRISM-CEM collapse persists at every "
+          "floor. Here: is PRISM-CEM below PRISM-MPPI at K = 32 at every floor?\n\n"
+          "| σ floor | PushT MPPI − CEM, K=32 (p) | Cube MPPI − CEM, K=32 (p) |\n| --- | --- | --- |\n";
+    for (double f : floors) {
+      const std::string v = json({{"sigma_floor", f}}).dump();
+      md << "| " << Fmt("%g", f);
+      for (const auto& task : kTasks) {
+        const CellOutcomes* a = t.Find(MakeKey(task, "prism_mppi", 32, 1.0, v));
+        const CellOutcomes* b = t.Find(MakeKey(task, "prism_cem", 32, 1.0, v));
+        if (!a || !b) {
+          md << " | -";
+          continue;
+        }
+        const Comparison c = Compare(*a, *b);
+        md << " | " << Pp(c.diff) << " (" << P(c.mcnemar.p_value) << ")";
+      }
+      md << " |\n";
+    }
+  } else {
+    md << "Not run (`prism reproduce --only sigma_floor`).\n";
+  }
+
+  // ---- Claims
+  const double a = in.alpha;
+  std::vector<ClaimRow> claims;
+  {
+    std::vector<Check> c;
+    for (const auto& task : kTasks)
+      for (int K : kKs)
+        c.push_back(RunCheck(t, TaskName(task) + " K=" + std::to_string(K), MakeKey(task, "prism_mppi", K), MakeKey(task, "mppi", K),
+                             Rule::kBeats, a, in.within));
+    claims.push_back(MakeClaim("PRISM-MPPI beats vanilla MPPI at every K on both tasks", c));
+  }
+  {
+    std::vector<Check> c;
+    for (const auto& task : kTasks)
+      for (int K : kKs)
+        c.push_back(RunCheck(t, TaskName(task) + " K=" + std::to_string(K), MakeKey(task, "prism_mppi", K),
+                             MakeKey(task, "mppi_warm", K), Rule::kBeats, a, in.within));
+    claims.push_back(MakeClaim("PRISM-MPPI beats warm-start MPPI (variance matters, not only the mean)", c));
+  }
+  {
+    std::vector<Check> c;
+    for (const auto& task : kTasks)
+      c.push_back(RunCheck(t, TaskName(task) + " PRISM K=32 vs vanilla K=128", MakeKey(task, "prism_mppi", 32), MakeKey(task, "mppi", 128),
+                           Rule::kAtLeast, a, in.within));
+    claims.push_back(MakeClaim("PRISM-MPPI at K = 32 is at least vanilla MPPI at K = 128", c));
+  }
+  {
+    std::vector<Check> c;
+    for (const auto& task : kTasks) {
+      c.push_back(RunCheck(t, TaskName(task) + " K=32 MPPI vs CEM", MakeKey(task, "prism_mppi", 32), MakeKey(task, "prism_cem", 32),
+                           Rule::kBeats, a, in.within));
+      c.push_back(RunCheck(t, TaskName(task) + " K=128 CEM vs MPPI", MakeKey(task, "prism_cem", 128), MakeKey(task, "prism_mppi", 128),
+                           Rule::kAtLeast, a, in.within));
+    }
+    claims.push_back(MakeClaim("PRISM-CEM falls behind PRISM-MPPI at K = 32 and catches up at K = 128", c));
+  }
+  {
+    std::vector<Check> c;
+    for (const auto& task : kTasks)
+      c.push_back(RunCheck(t, TaskName(task) + " s=1e4 vs vanilla", MakeKey(task, "prism_mppi", 128, 1e4), MakeKey(task, "mppi", 128),
+                           Rule::kWithin, a, in.within));
+    claims.push_back(MakeClaim("At s = 1e4 PRISM-MPPI is within a few points (" + Fmt("%.0f", 100 * in.within) +
+                                   " pp) of vanilla MPPI (K = 128)",
+                               c));
+  }
+  {
+    std::vector<Check> c;
+    for (const auto& task : kTasks)
+      for (int K : kKs)
+        c.push_back(RunCheck(t, TaskName(task) + " K=" + std::to_string(K), MakeKey(task, "prism_mppi", K), MakeKey(task, "bc", 0),
+                             Rule::kBeats, a, in.within));
+    claims.push_back(MakeClaim("BC-only (executing the prior mean) is below PRISM-MPPI", c));
+  }
+  {
+    // Prior head + fusion time per plan call, from the episodes' own records (and the benchmark).
+    ClaimRow r{"The prior head (and fusion) adds well under a millisecond per plan call", Verdict::kMissing, "", json::array()};
+    double worst = -1;
+    for (const auto& task : kTasks) {
+      const CellOutcomes* c = t.Find(MakeKey(task, "prism_mppi", 128));
+      if (!c || c->prior_ms_per_plan.empty()) continue;
+      const double med = Median(c->prior_ms_per_plan);
+      worst = std::max(worst, med);
+      r.evidence += (r.evidence.empty() ? "" : "; ") + TaskName(task) + " K=128: " + Fmt("%.3f", med) +
+                    " ms median over episodes (plan call " + Fmt("%.1f", Median(c->ms_per_plan)) + " ms)";
+      r.comparisons.push_back({{"task", task}, {"prior_ms_per_plan_median", med}, {"ms_per_plan_median", Median(c->ms_per_plan)}});
+    }
+    if (run.contains("plan_bench"))
+      for (const auto& [task, b] : run["plan_bench"].items()) {
+        const double v = b.value("ms_prior_and_fusion_median", -1.0);
+        if (v < 0) continue;
+        worst = std::max(worst, v);
+        r.evidence += "; bench " + TaskName(task) + ": " + Fmt("%.3f", v) + " ms";
+      }
+    if (worst >= 0) r.verdict = worst < 0.5 ? Verdict::kHolds : worst >= 1.0 ? Verdict::kFails : Verdict::kInconclusive;
+    claims.push_back(r);
+  }
+  md << "\n## 6. The paper's claims, checked\n\n"
+        "Rules (α = "
+     << Fmt("%g", a)
+     << ", p from McNemar's exact test over matched episodes): *beats* holds if the difference is positive and "
+        "significant, does not hold if it is zero or negative, else inconclusive; *at least* holds if the difference is "
+        "≥ 0, does not hold if it is significantly negative; *within d* holds if |diff| ≤ d, does not hold if it is "
+        "significantly larger; *well under a millisecond* means a median below 0.5 ms. A claim made of several "
+        "comparisons holds only if every one holds.\n\n| claim | verdict | evidence |\n| --- | --- | --- |\n";
+  for (const auto& c : claims) {
+    md << "| " << c.claim << " | **" << VerdictName(c.verdict) << "** | " << c.evidence << " |\n";
+    rep.claims.push_back({{"claim", c.claim}, {"verdict", VerdictName(c.verdict)}, {"evidence", c.evidence}, {"comparisons", c.comparisons}});
+  }
+  rep.markdown = md.str();
+  return rep;
+}
+
+}  // namespace prism::experiments
