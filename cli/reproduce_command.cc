@@ -28,7 +28,7 @@ struct ReproduceArgs {
   std::string server, token_file, only, sweeps_dir = "bench/sweeps", paper = "bench/paper-numbers.json",
                                         out = "docs/REPRODUCTION.md", db = "var/reproduce.db", models_dir = "models",
                                         data_dir = "data", from;
-  int episodes = 0, workers = 0;
+  int episodes = 0, workers = 0, eval_episodes = 200;
   double timeout_s = 0;
   bool no_bench = false, json = false, quiet = false, verbose = false;
   std::string command_line;
@@ -101,7 +101,8 @@ int RunReproduce(const ReproduceArgs& a) {
     auto t = ex::OutcomeTable::FromJson(*j);
     if (!t.ok()) return Fail("--from '" + a.from + "': " + t.status().message());
     outcomes = std::move(*t);
-    auto saved = ReadJsonFile(data_dir + "/run.json");
+    const auto from_dir = std::filesystem::path(a.from).parent_path();
+    auto saved = ReadJsonFile((from_dir.empty() ? std::string(".") : from_dir.string()) + "/run.json");
     if (saved.ok()) run = *saved;  // keep the provenance of the run that produced the outcomes
   } else {
     std::vector<ex::SweepRun> runs;
@@ -121,6 +122,7 @@ int RunReproduce(const ReproduceArgs& a) {
     lo.workers = a.workers > 0 ? a.workers : std::max(1u, std::thread::hardware_concurrency());
     lo.assets.models_dir = a.models_dir;
     lo.assets.data_dir = a.data_dir;
+    lo.assets.eval_episodes = a.eval_episodes;
     const std::string token = ReadToken(a.token_file, "PRISM_SUBMIT_TOKEN");
     auto target = ex::OpenSweepTarget(a.server, token, lo);
     if (!target.ok()) return Fail(target.status().message());
@@ -201,6 +203,9 @@ void RegisterReproduce(CLI::App& app) {
   c->add_option("--models-dir", a->models_dir, "embedded workers: models root (<dir>/<task>/)")->capture_default_str();
   c->add_option("--data-dir", a->data_dir, "embedded workers: evaluation sets (<dir>/<task>-eval.h5, made if missing)")
       ->capture_default_str();
+  c->add_option("--eval-episodes", a->eval_episodes, "episodes of an evaluation set made here (seed 1000)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
   c->add_option("--from", a->from, "rebuild the document from this outcomes.json instead of running");
   c->add_option("--timeout", a->timeout_s, "give up after this many seconds (0: never)");
   c->add_flag("--no-bench", a->no_bench, "skip the plan-call benchmark");

@@ -191,8 +191,8 @@ std::string SuccessTable(const OutcomeTable& t, const json& paper, const std::ve
 
 Report BuildReproductionReport(const ReportInputs& in) {
   const OutcomeTable& t = *in.outcomes;
-  const json& paper = in.paper;
-  const json& run = in.run;
+  const json paper = in.paper.is_object() ? in.paper : json::object();
+  const json run = in.run.is_object() ? in.run : json::object();
   Report rep;
   std::ostringstream md;
 
