@@ -12,6 +12,7 @@
 #include <spdlog/spdlog.h>
 
 #include "cli/commands.h"
+#include "common/util/file_io.h"
 #include "experiments/experiment_file.h"
 #include "experiments/latency.h"
 #include "experiments/local_cluster.h"
@@ -37,36 +38,6 @@ struct NightlyArgs {
 int Fail(const std::string& msg) {
   std::cerr << "prism nightly: " << msg << "\n";
   return 2;
-}
-
-StatusOr<json> ReadJsonFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return NotFound("cannot open '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  json j = json::parse(ss.str(), nullptr, false);
-  if (j.is_discarded()) return InvalidArgument("'" + path + "' is not valid JSON");
-  return j;
-}
-
-Status WriteFile(const std::string& path, const std::string& text, bool append = false) {
-  std::error_code ec;
-  const auto parent = std::filesystem::path(path).parent_path();
-  if (!parent.empty()) std::filesystem::create_directories(parent, ec);
-  if (append) {
-    std::ofstream out(path, std::ios::app);
-    out << text;
-    return out ? Status::Ok() : FailedPrecondition("cannot append to '" + path + "'");
-  }
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) return FailedPrecondition("cannot write '" + tmp + "'");
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return FailedPrecondition("cannot rename '" + tmp + "': " + ec.message());
-  return Status::Ok();
 }
 
 int RunNightly(const NightlyArgs& a) {
@@ -118,13 +89,7 @@ int RunNightly(const NightlyArgs& a) {
   lo.assets.models_dir = a.models_dir;
   lo.assets.data_dir = a.data_dir;
   lo.assets.eval_episodes = a.eval_episodes;
-  std::string token;
-  if (!a.token_file.empty()) {
-    std::ifstream in(a.token_file);
-    std::getline(in, token);
-  } else if (const char* e = std::getenv("PRISM_SUBMIT_TOKEN")) {
-    token = e;
-  }
+  const std::string token = ReadTokenFile(a.token_file, "PRISM_SUBMIT_TOKEN");
   json latency = json::object();
   ex::OutcomeTable outcomes;
   double sweep_seconds = 0;
@@ -148,7 +113,7 @@ int RunNightly(const NightlyArgs& a) {
                            {"spec", a.spec}, {"planner_override", override_planner}, {"models", models},
                            {"sweep_seconds", sweep_seconds}};
   if (a.update) {
-    if (Status s = WriteFile(a.baseline, ex::MakeBaseline(outcomes, latency, provenance).dump(1) + "\n"); !s.ok())
+    if (Status s = WriteFileAtomic(a.baseline, ex::MakeBaseline(outcomes, latency, provenance).dump(1) + "\n"); !s.ok())
       return Fail(s.message());
     if (a.json) std::cout << json({{"baseline", a.baseline}, {"cells", outcomes.cells().size()}, {"latency", latency}}).dump(2) << "\n";
     else if (!a.quiet)
@@ -168,10 +133,10 @@ int RunNightly(const NightlyArgs& a) {
   for (char& c : stamp)
     if (c == ':') c = '-';
   const std::string file = a.history + "/" + stamp + "-" + PRISM_GIT_COMMIT + ".json";
-  if (Status s = WriteFile(file, report.dump(2) + "\n"); !s.ok()) return Fail(s.message());
+  if (Status s = WriteFileAtomic(file, report.dump(2) + "\n"); !s.ok()) return Fail(s.message());
   const json line = {{"time", provenance["created"]}, {"commit", PRISM_GIT_COMMIT}, {"regression", cmp->regression},
                      {"regressions", report["regressions"]}, {"report", file}};
-  if (Status s = WriteFile(a.history + "/history.jsonl", line.dump() + "\n", true); !s.ok()) return Fail(s.message());
+  if (Status s = AppendToFile(a.history + "/history.jsonl", line.dump() + "\n"); !s.ok()) return Fail(s.message());
   if (a.json) {
     std::cout << report.dump(2) << "\n";
   } else {

@@ -11,6 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "cli/commands.h"
+#include "common/util/file_io.h"
 #include "experiments/experiment_file.h"
 #include "experiments/latency.h"
 #include "experiments/local_cluster.h"
@@ -37,42 +38,6 @@ struct ReproduceArgs {
 int Fail(const std::string& msg, int code = 2) {
   std::cerr << "prism reproduce: " << msg << "\n";
   return code;
-}
-
-StatusOr<json> ReadJsonFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return NotFound("cannot open '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  json j = json::parse(ss.str(), nullptr, false);
-  if (j.is_discarded()) return InvalidArgument("'" + path + "' is not valid JSON");
-  return j;
-}
-
-Status WriteFile(const std::string& path, const std::string& text) {
-  std::error_code ec;
-  const auto parent = std::filesystem::path(path).parent_path();
-  if (!parent.empty()) std::filesystem::create_directories(parent, ec);
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) return FailedPrecondition("cannot write '" + tmp + "'");
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return FailedPrecondition("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
-  return Status::Ok();
-}
-
-std::string ReadToken(const std::string& file, const char* env) {
-  if (!file.empty()) {
-    std::ifstream in(file);
-    std::string t;
-    std::getline(in, t);
-    return t;
-  }
-  const char* e = std::getenv(env);
-  return e ? e : "";
 }
 
 int RunReproduce(const ReproduceArgs& a) {
@@ -123,7 +88,7 @@ int RunReproduce(const ReproduceArgs& a) {
     lo.assets.models_dir = a.models_dir;
     lo.assets.data_dir = a.data_dir;
     lo.assets.eval_episodes = a.eval_episodes;
-    const std::string token = ReadToken(a.token_file, "PRISM_SUBMIT_TOKEN");
+    const std::string token = ReadTokenFile(a.token_file, "PRISM_SUBMIT_TOKEN");
     auto target = ex::OpenSweepTarget(a.server, token, lo);
     if (!target.ok()) return Fail(target.status().message());
     if (!a.quiet)
@@ -164,12 +129,12 @@ int RunReproduce(const ReproduceArgs& a) {
   in.run = run;
   in.plots_dir = plots_rel;
   const ex::Report rep = ex::BuildReproductionReport(in);
-  if (Status s = WriteFile(a.out, rep.markdown); !s.ok()) return Fail(s.message(), 1);
+  if (Status s = WriteFileAtomic(a.out, rep.markdown); !s.ok()) return Fail(s.message(), 1);
   for (const auto& [rel, text] : rep.files)
-    if (Status s = WriteFile((out_dir.empty() ? std::string(".") : out_dir) + "/" + rel, text); !s.ok()) return Fail(s.message(), 1);
+    if (Status s = WriteFileAtomic((out_dir.empty() ? std::string(".") : out_dir) + "/" + rel, text); !s.ok()) return Fail(s.message(), 1);
   if (a.from.empty()) {
-    if (Status s = WriteFile(data_dir + "/outcomes.json", outcomes.ToJson().dump() + "\n"); !s.ok()) return Fail(s.message(), 1);
-    if (Status s = WriteFile(data_dir + "/run.json", run.dump(2) + "\n"); !s.ok()) return Fail(s.message(), 1);
+    if (Status s = WriteFileAtomic(data_dir + "/outcomes.json", outcomes.ToJson().dump() + "\n"); !s.ok()) return Fail(s.message(), 1);
+    if (Status s = WriteFileAtomic(data_dir + "/run.json", run.dump(2) + "\n"); !s.ok()) return Fail(s.message(), 1);
   }
   if (a.json) {
     std::cout << json({{"out", a.out}, {"run", run}, {"claims", rep.claims}}).dump(2) << "\n";

@@ -4,6 +4,7 @@ add_library(prism_common STATIC
   util/status.cc
   util/random.cc
   util/progress.cc
+  util/file_io.cc
   planning/planner_config.cc
   planning/method.cc
   planning/gaussian_sampler.cc

@@ -1,8 +1,9 @@
 #include "experiments/experiment_file.h"
 
+#include "common/util/file_io.h"
+
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <set>
 #include <sstream>
 
@@ -11,12 +12,9 @@ namespace prism::experiments {
 using nlohmann::json;
 
 StatusOr<Experiment> LoadExperiment(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return NotFound("experiment file '" + path + "': cannot open");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  json j = json::parse(ss.str(), nullptr, false);
-  if (j.is_discarded()) return InvalidArgument("experiment file '" + path + "': not valid JSON");
+  auto read = ReadJsonFile(path);
+  if (!read.ok()) return Status(read.status().code(), "experiment file: " + read.status().message());
+  const json& j = *read;
   if (!j.is_object()) return InvalidArgument("experiment file '" + path + "': must be a JSON object");
   for (const auto& [key, _] : j.items())
     if (key != "experiment" && key != "title" && key != "sweeps")

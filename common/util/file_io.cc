@@ -1,0 +1,60 @@
+#include "common/util/file_io.h"
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace prism {
+
+namespace {
+void MakeParents(const std::string& path) {
+  std::error_code ec;
+  const auto parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+}
+}  // namespace
+
+StatusOr<nlohmann::json> ReadJsonFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return NotFound("cannot open '" + path + "'");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  nlohmann::json j = nlohmann::json::parse(ss.str(), nullptr, false);
+  if (j.is_discarded()) return InvalidArgument("'" + path + "' is not valid JSON");
+  return j;
+}
+
+Status WriteFileAtomic(const std::string& path, const std::string& text) {
+  MakeParents(path);
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+    if (!out) return FailedPrecondition("cannot write '" + tmp + "'");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) return FailedPrecondition("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
+  return Status::Ok();
+}
+
+Status AppendToFile(const std::string& path, const std::string& text) {
+  MakeParents(path);
+  std::ofstream out(path, std::ios::app);
+  out << text;
+  return out ? Status::Ok() : FailedPrecondition("cannot append to '" + path + "'");
+}
+
+std::string ReadTokenFile(const std::string& path, const char* env) {
+  if (path.empty()) {
+    const char* e = std::getenv(env);
+    return e ? e : "";
+  }
+  std::ifstream in(path);
+  std::string t;
+  std::getline(in, t);
+  return t;
+}
+
+}  // namespace prism
