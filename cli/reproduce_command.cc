@@ -103,11 +103,13 @@ int RunReproduce(const ReproduceArgs& a) {
     target->cluster.reset();  // stop the embedded workers before timing plan calls
     outcomes = std::move(done->outcomes);
     bool reused = false;
-    long total = 0;
+    long total = 0, cells = 0;
     for (const auto& s : done->sweeps) {
       reused |= !s.value("created", true);
       total += s.value("episodes", 0L);
+      cells += s.value("cells", 0L);
     }
+    run["cells_total"] = cells;
     run["sweeps"] = done->sweeps;
     run["sweeps_seconds"] = done->seconds;
     run["reused"] = reused;

@@ -210,6 +210,10 @@ Report BuildReproductionReport(const ReportInputs& in) {
     md << "| wall time of the run | " << Fmt("%.1f", run["wall_seconds"].get<double>() / 60.0) << " min (" << run.value("workers", 0)
        << " workers; " << run.value("episodes_total", 0) << " episodes"
        << (run.value("reused", false) ? "; some sweeps were already in the database and were reused" : "") << ") |\n";
+  if (run.value("cells_total", 0) > 0 && run.contains("sweeps_seconds"))
+    md << "| time per cell | " << Fmt("%.1f", run["sweeps_seconds"].get<double>() / run["cells_total"].get<double>()) << " s over "
+       << run["cells_total"].get<int>() << " cells (a cell = one task, method, K, s and planner setting, over all its seeds; the paper: 1-2 GPU "
+          "minutes per cell) |\n";
   md << "\nNumbers are success rates in percent, **mean ± std over seeds** of the per-seed rate; the paper's number "
         "is in brackets. Protocol: `../shared/reference/protocol.md` section 4 (goal 25 steps ahead, budget 50 steps), "
         "planner J = 30, H = 5, action block 5, temperature 0.5, s = 1, σ floor 0.05 unless a table says otherwise. "

@@ -34,7 +34,8 @@ StatusOr<SweepsDone> RunSweeps(SweepClient& client, const std::vector<SweepRun>&
       return Status(summary.status().code(), "sweep '" + r.spec.value("name", "?") + "': " + summary.status().message());
     ids.push_back((*summary)["id"].get<int64_t>());
     done.sweeps.push_back({{"id", ids.back()}, {"name", r.spec.value("name", "")}, {"created", (*summary).value("created", true)},
-                           {"episodes", (*summary).value("episodes_total", 0)}});
+                           {"episodes", (*summary).value("episodes_total", 0)},
+                           {"cells", (*summary).value("cells", 0)}});
   }
   long total = 0;
   for (const auto& s : done.sweeps) total += s["episodes"].get<long>();
