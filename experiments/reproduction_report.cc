@@ -208,7 +208,7 @@ Report BuildReproductionReport(const ReportInputs& in) {
   md << "| episodes per seed | " << run.value("episodes", json(nullptr)).dump() << " (seeds 0, 1, 42 as in the paper) |\n";
   if (run.contains("wall_seconds"))
     md << "| wall time of the run | " << Fmt("%.1f", run["wall_seconds"].get<double>() / 60.0) << " min (" << run.value("workers", 0)
-       << " workers; " << run.value("episodes_total", 0) << " episodes"
+       << (run.value("workers", 0) == 1 ? " worker; " : " workers; ") << run.value("episodes_total", 0) << " episodes"
        << (run.value("reused", false) ? "; some sweeps were already in the database and were reused" : "") << ") |\n";
   if (run.value("cells_total", 0) > 0 && run.contains("sweeps_seconds"))
     md << "| time per cell | " << Fmt("%.1f", run["sweeps_seconds"].get<double>() / run["cells_total"].get<double>()) << " s over "
