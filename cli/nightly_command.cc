@@ -61,13 +61,11 @@ int RunNightly(const NightlyArgs& a) {
   std::set<std::string> tasks;
   std::vector<ex::SweepRun> runs;
   json models = json::object();
-  for (const json& s : exp->sweeps) {
-    const json& t = s["grid"]["task"];
-    if (t.is_string()) tasks.insert(t.get<std::string>());
-    else
-      for (const auto& x : t) tasks.insert(x.get<std::string>());
-  }
-  std::string tag = std::string(" @") + PRISM_GIT_COMMIT;
+  for (const json& s : exp->sweeps)
+    for (const auto& t : ex::SweepTasks(s)) tasks.insert(t);
+  // Every nightly runs fresh sweeps: the name carries the time (never a stored result), the code
+  // digest of this binary and the models' digests (for people reading the server's sweep list).
+  std::string tag = " @" + ex::UtcNow() + " code:" + ex::ExecutableDigest();
   for (const auto& task : tasks) {
     models[task] = ex::ModelDigest(a.models_dir + "/" + task);
     tag += " " + task + ":" + models[task].get<std::string>();
@@ -101,6 +99,9 @@ int RunNightly(const NightlyArgs& a) {
     wo.timeout_s = a.timeout_s;
     auto done = ex::RunSweeps(*target->client, runs, wo);
     if (!done.ok()) return Fail(done.status().message());
+    for (const auto& sw : done->sweeps)
+      if (!sw.value("created", true))
+        return Fail("the server answered an existing sweep for '" + sw.value("name", "") + "': refusing to compare stored results");
     outcomes = std::move(done->outcomes);
     sweep_seconds = done->seconds;
   }
@@ -109,8 +110,8 @@ int RunNightly(const NightlyArgs& a) {
     if (!b.ok()) return Fail("plan benchmark: " + b.status().message());
     latency = *b;
   }
-  const json provenance = {{"created", ex::UtcNow()}, {"commit", PRISM_GIT_COMMIT}, {"machine", ex::MachineDescription()},
-                           {"spec", a.spec}, {"planner_override", override_planner}, {"models", models},
+  const json provenance = {{"created", ex::UtcNow()}, {"commit", PRISM_GIT_COMMIT}, {"code", ex::ExecutableDigest()},
+                           {"machine", ex::MachineDescription()}, {"spec", a.spec}, {"planner_override", override_planner}, {"models", models},
                            {"sweep_seconds", sweep_seconds}};
   if (a.update) {
     if (Status s = WriteFileAtomic(a.baseline, ex::MakeBaseline(outcomes, latency, provenance).dump(1) + "\n"); !s.ok())
@@ -184,7 +185,13 @@ void RegisterNightly(CLI::App& app) {
   c->add_flag("--json", a->json, "print the report as JSON on stdout");
   c->add_flag("--quiet", a->quiet, "no progress output");
   c->add_flag("--verbose", a->verbose, "log the embedded server's and workers' events");
-  c->callback([a] { SetExitCode(RunNightly(*a)); });
+  c->callback([a] {
+    try {
+      SetExitCode(RunNightly(*a));
+    } catch (const std::exception& e) {  // a malformed file that slipped past the checks: still exit 2, say why
+      SetExitCode(Fail(std::string("unexpected input: ") + e.what()));
+    }
+  });
 }
 
 }  // namespace prism::cli

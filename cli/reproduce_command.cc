@@ -31,7 +31,7 @@ struct ReproduceArgs {
                                         data_dir = "data", from;
   int episodes = 0, workers = 0, eval_episodes = 200;
   double timeout_s = 0;
-  bool no_bench = false, json = false, quiet = false, verbose = false;
+  bool no_bench = false, json = false, quiet = false, verbose = false, fresh = false;
   std::string command_line;
 };
 
@@ -71,8 +71,13 @@ int RunReproduce(const ReproduceArgs& a) {
     if (saved.ok()) run = *saved;  // keep the provenance of the run that produced the outcomes
   } else {
     std::vector<ex::SweepRun> runs;
-    const std::string tag = std::string(" @") + PRISM_GIT_COMMIT + " models pusht:" + models["pusht"].get<std::string>() +
-                            " cube:" + models["cube"].get<std::string>();
+    // Stored sweeps are reused only for the same code (this binary's digest), models and evaluation set;
+    // --fresh adds the time, so everything runs again.
+    std::string tag = std::string(" @") + PRISM_GIT_COMMIT + " code:" + ex::ExecutableDigest() + " models pusht:" +
+                      models["pusht"].get<std::string>() + " cube:" + models["cube"].get<std::string>() +
+                      " eval:" + std::to_string(a.eval_episodes);
+    if (a.fresh) tag += " " + ex::UtcNow();
+    run["code"] = ex::ExecutableDigest();
     for (const auto& e : *experiments)
       for (const json& s : e.sweeps) {
         ex::SweepRun r;
@@ -99,7 +104,9 @@ int RunReproduce(const ReproduceArgs& a) {
     wo.progress = !a.quiet;
     wo.timeout_s = a.timeout_s;
     auto done = ex::RunSweeps(*target->client, runs, wo);
-    if (!done.ok()) return Fail(done.status().message(), 1);
+    if (!done.ok())
+      return Fail(done.status().message() + "\n  (a failed or cancelled sweep is answered again for the same spec: fix the cause and "
+                  "re-run with --fresh)", 1);
     target->cluster.reset();  // stop the embedded workers before timing plan calls
     outcomes = std::move(done->outcomes);
     bool reused = false;
@@ -175,6 +182,7 @@ void RegisterReproduce(CLI::App& app) {
       ->check(CLI::Range(1, 100000));
   c->add_option("--from", a->from, "rebuild the document from this outcomes.json instead of running");
   c->add_option("--timeout", a->timeout_s, "give up after this many seconds (0: never)");
+  c->add_flag("--fresh", a->fresh, "run every sweep again instead of reusing stored ones");
   c->add_flag("--no-bench", a->no_bench, "skip the plan-call benchmark");
   c->add_flag("--json", a->json, "print the run and the claims as JSON on stdout");
   c->add_flag("--quiet", a->quiet, "no progress output");
@@ -186,7 +194,11 @@ void RegisterReproduce(CLI::App& app) {
         a->command_line += " " + o->get_name();
         if (o->get_expected_min() > 0) a->command_line += " " + o->as<std::string>();
       }
-    SetExitCode(RunReproduce(*a));
+    try {
+      SetExitCode(RunReproduce(*a));
+    } catch (const std::exception& e) {  // a malformed file that slipped past the checks: still exit 2, say why
+      SetExitCode(Fail(std::string("unexpected input: ") + e.what()));
+    }
   });
 }
 

@@ -36,6 +36,12 @@ StatusOr<Experiment> LoadExperiment(const std::string& path) {
     if (!names.insert(s["name"].get<std::string>()).second)
       return InvalidArgument(where + ": name '" + s["name"].get<std::string>() + "' is used twice");
     if (s.contains("planner") && !s["planner"].is_object()) return InvalidArgument(where + ": 'planner' must be an object");
+    if (!s.contains("grid") || !s["grid"].is_object() || !s["grid"].contains("task"))
+      return InvalidArgument(where + ": needs a 'grid' object with 'task' and 'method'");
+    const json& task = s["grid"]["task"];
+    const bool tasks_ok = task.is_string() || (task.is_array() && !task.empty() &&
+                                               std::all_of(task.begin(), task.end(), [](const json& t) { return t.is_string(); }));
+    if (!tasks_ok) return InvalidArgument(where + ": grid.task must be a task name or a list of names");
     e.sweeps.push_back(s);
   }
   return e;
@@ -73,8 +79,19 @@ StatusOr<std::vector<Experiment>> LoadExperiments(const std::string& dir, const 
 }
 
 std::string PlannerVariant(const json& sweep) {
-  if (!sweep.contains("planner") || !sweep["planner"].is_object() || sweep["planner"].empty()) return "{}";
-  return sweep["planner"].dump();  // nlohmann's objects are key-sorted: canonical
+  json v = sweep.contains("planner") && sweep["planner"].is_object() ? sweep["planner"] : json::object();
+  for (const char* k : {"protocol", "models"})
+    if (sweep.contains(k) && !sweep[k].empty()) v[k] = sweep[k];
+  return v.dump();  // nlohmann's objects are key-sorted: canonical
+}
+
+std::vector<std::string> SweepTasks(const json& sweep) {
+  std::vector<std::string> out;
+  const json& t = sweep["grid"]["task"];
+  if (t.is_string()) out.push_back(t.get<std::string>());
+  else
+    for (const auto& x : t) out.push_back(x.get<std::string>());
+  return out;
 }
 
 }  // namespace prism::experiments

@@ -33,8 +33,12 @@ StatusOr<Experiment> LoadExperiment(const std::string& path);
 // subset; a name that matches no file is an error that lists the names there are.
 StatusOr<std::vector<Experiment>> LoadExperiments(const std::string& dir, const std::string& only = "");
 
-// The planner overrides of a sweep as a canonical string ("{}" when none): the "variant" that,
-// with task, method, K and s, identifies a cell across sweeps (e.g. {"sigma_floor":0.1}).
+// The planner overrides of a sweep (plus its "protocol" and "models" blocks, when set) as a
+// canonical string ("{}" when none): the "variant" that, with task, method, K and s, identifies a
+// cell across sweeps (e.g. {"sigma_floor":0.1}).
 std::string PlannerVariant(const nlohmann::json& sweep);
+
+// grid.task as a list (LoadExperiment has checked its shape).
+std::vector<std::string> SweepTasks(const nlohmann::json& sweep);
 
 }  // namespace prism::experiments

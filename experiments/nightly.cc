@@ -77,7 +77,11 @@ StatusOr<NightlyComparison> CompareWithBaseline(const json& baseline, const Outc
   if (!latency.empty() && !base_lat.empty()) {
     t << "\nlatency (median ms per plan call)            baseline     now   ratio  limit      verdict\n";
     for (const auto& [task, b] : base_lat.items()) {
-      if (!latency.contains(task)) continue;
+      if (!latency.contains(task) || !latency[task].is_object() || !b.is_object()) {
+        lat.push_back({{"task", task}, {"verdict", "missing"}});
+        t << task << ": no latency measured in this run (the baseline has one)\n";
+        continue;
+      }
       const double mb = b.value("ms_per_plan_median", 0.0), mn = latency[task].value("ms_per_plan_median", 0.0);
       if (mb <= 0) continue;
       const double ratio = mn / mb;
@@ -95,6 +99,9 @@ StatusOr<NightlyComparison> CompareWithBaseline(const json& baseline, const Outc
       }
     }
   }
+  if (!latency.empty() && baseline.value("machine", std::string()) != "" &&
+      latency.begin()->is_object() && baseline.contains("machine"))
+    t << "(latency baseline recorded on: " << baseline.value("machine", std::string("?")) << ")\n";
   out.report = {{"regression", out.regression},
                 {"regressions", regressions},
                 {"cells", cells},

@@ -11,6 +11,10 @@ namespace prism::experiments {
 // neither file exists.
 std::string ModelDigest(const std::string& dir);
 
+// FNV-1a 64 of the running executable (/proc/self/exe), 12 hex digits: names the code that runs the
+// episodes in embedded mode (rebuilt code => a new digest, whatever the configure-time commit says).
+std::string ExecutableDigest();
+
 std::string UtcNow();              // "2026-12-14T19:30:00Z"
 std::string MachineDescription();  // "2 cores, Intel(R) Xeon(R) ..., Linux 6.1"
 

@@ -97,6 +97,7 @@ struct Check {
   std::string label;  // "PushT K=32"
   Verdict verdict = Verdict::kMissing;
   std::string evidence;
+  std::string evidence_extra;  // rule-specific detail appended to the evidence
   json comparison;
 };
 
@@ -124,12 +125,22 @@ Check RunCheck(const OutcomeTable& t, const std::string& label, const CellKey& a
     case Rule::kAtLeast:
       c.verdict = d >= 0 ? Verdict::kHolds : p < alpha ? Verdict::kFails : Verdict::kInconclusive;
       break;
-    case Rule::kWithin:
-      c.verdict = std::fabs(d) <= within ? Verdict::kHolds : p < alpha ? Verdict::kFails : Verdict::kInconclusive;
+    case Rule::kWithin: {
+      // Equivalence by confidence interval of the paired difference over matched episodes
+      // (se of a difference of paired proportions): the 90 % interval inside +-d holds (TOST at
+      // alpha = 0.05), the 95 % interval entirely outside +-d does not hold.
+      const double n = cmp.episodes, b = cmp.mcnemar.b, cc = cmp.mcnemar.c;
+      const double dm = (b - cc) / n;
+      const double se = std::sqrt(std::max(0.0, (b + cc) - (b - cc) * (b - cc) / n)) / n;
+      if (std::fabs(dm) + 1.645 * se <= within) c.verdict = Verdict::kHolds;
+      else if (dm - 1.96 * se > within || dm + 1.96 * se < -within) c.verdict = Verdict::kFails;
+      else c.verdict = Verdict::kInconclusive;
+      c.evidence_extra = ", 90 % CI " + Fmt("%+.1f", 100 * (dm - 1.645 * se)) + ".." + Fmt("%+.1f", 100 * (dm + 1.645 * se)) + " pp";
       break;
+    }
   }
   c.evidence = label + " " + Fmt("%.0f", 100 * ca->Rate().mean) + " vs " + Fmt("%.0f", 100 * cb->Rate().mean) + " (" + Pp(d) +
-               ", p=" + P(p) + ")";
+               ", p=" + P(p) + c.evidence_extra + ")";
   c.comparison = cmp.ToJson();
   c.comparison["a"] = a.ToString();
   c.comparison["b"] = b.ToString();
@@ -205,12 +216,18 @@ Report BuildReproductionReport(const ReportInputs& in) {
     for (const auto& [task, digest] : run["models"].items()) md << "| models/" << task << " | " << digest.get<std::string>() << " |\n";
   md << "| machine | " << run.value("machine", "?") << " |\n";
   md << "| experiments | " << run.value("experiments", json::array()).dump() << " |\n";
-  md << "| episodes per seed | " << run.value("episodes", json(nullptr)).dump() << " (seeds 0, 1, 42 as in the paper) |\n";
+  std::set<int64_t> seeds;
+  for (const auto& [k, c] : t.cells())
+    for (int64_t sd : c.Seeds()) seeds.insert(sd);
+  std::string seed_list;
+  for (int64_t sd : seeds) seed_list += (seed_list.empty() ? "" : ", ") + std::to_string(sd);
+  md << "| episodes per seed | " << run.value("episodes", json(nullptr)).dump() << " (seeds " << seed_list
+     << "; the paper: 0, 1, 42 at 50 episodes) |\n";
   if (run.contains("wall_seconds"))
     md << "| wall time of the run | " << Fmt("%.1f", run["wall_seconds"].get<double>() / 60.0) << " min (" << run.value("workers", 0)
        << (run.value("workers", 0) == 1 ? " worker; " : " workers; ") << run.value("episodes_total", 0) << " episodes"
        << (run.value("reused", false) ? "; some sweeps were already in the database and were reused" : "") << ") |\n";
-  if (run.value("cells_total", 0) > 0 && run.contains("sweeps_seconds"))
+  if (run.value("cells_total", 0) > 0 && run.contains("sweeps_seconds") && !run.value("reused", false))
     md << "| time per cell | " << Fmt("%.1f", run["sweeps_seconds"].get<double>() / run["cells_total"].get<double>()) << " s over "
        << run["cells_total"].get<int>() << " cells (a cell = one task, method, K, s and planner setting, over all its seeds; the paper: 1-2 GPU "
           "minutes per cell) |\n";
@@ -354,15 +371,14 @@ Report BuildReproductionReport(const ReportInputs& in) {
 
   // ---- Sigma floor
   md << "\n## 5. σ-floor sweep (paper Appendix: robustness to the variance floor)\n\n";
-  std::set<double> floors;
+  std::map<double, std::string> floors;  // floor -> the stored variant string that has it
   for (const auto& [k, c] : t.cells())
-    if (auto f = FloorOf(k.variant)) floors.insert(*f);
+    if (auto f = FloorOf(k.variant)) floors.emplace(*f, k.variant);
   if (!floors.empty()) {
     md << "| σ floor | PushT PRISM-MPPI K=32 | PushT PRISM-CEM K=32 | PushT PRISM-MPPI K=128 | PushT PRISM-CEM K=128 "
           "| Cube PRISM-MPPI K=32 | Cube PRISM-CEM K=32 | Cube PRISM-MPPI K=128 | Cube PRISM-CEM K=128 |\n"
           "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
-    for (double f : floors) {
-      const std::string v = json({{"sigma_floor", f}}).dump();
+    for (const auto& [f, v] : floors) {
       md << "| " << Fmt("%g", f);
       for (const auto& task : kTasks)
         for (int K : {32, 128})
@@ -372,8 +388,7 @@ Report BuildReproductionReport(const ReportInputs& in) {
     md << "\nThe paper reports no numbers for this sweep, only that the low-budget PRISM-CEM collapse persists at every "
           "floor. Here: is PRISM-CEM below PRISM-MPPI at K = 32 at every floor?\n\n"
           "| σ floor | PushT MPPI − CEM, K=32 (p) | Cube MPPI − CEM, K=32 (p) |\n| --- | --- | --- |\n";
-    for (double f : floors) {
-      const std::string v = json({{"sigma_floor", f}}).dump();
+    for (const auto& [f, v] : floors) {
       md << "| " << Fmt("%g", f);
       for (const auto& task : kTasks) {
         const CellOutcomes* a = t.Find(MakeKey(task, "prism_mppi", 32, 1.0, v));
@@ -472,8 +487,9 @@ Report BuildReproductionReport(const ReportInputs& in) {
      << Fmt("%g", a)
      << ", p from McNemar's exact test over matched episodes): *beats* holds if the difference is positive and "
         "significant, does not hold if it is zero or negative, else inconclusive; *at least* holds if the difference is "
-        "≥ 0, does not hold if it is significantly negative; *within d* holds if |diff| ≤ d, does not hold if it is "
-        "significantly larger; *well under a millisecond* means a median below 0.5 ms. A claim made of several "
+        "≥ 0, does not hold if it is significantly negative; *within d* holds if the 90 % confidence interval of "
+        "the paired difference lies inside ±d (an equivalence test at α = 0.05), does not hold if the 95 % interval "
+        "lies entirely outside ±d; *well under a millisecond* means a median below 0.5 ms (1 ms or more does not hold). A claim made of several "
         "comparisons holds only if every one holds.\n\n| claim | verdict | evidence |\n| --- | --- | --- |\n";
   for (const auto& c : claims) {
     md << "| " << c.claim << " | **" << VerdictName(c.verdict) << "** | " << c.evidence << " |\n";

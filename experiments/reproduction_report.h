@@ -9,7 +9,9 @@
 // pairs the same start and goal across seeds; the paired t over seeds is shown beside it):
 //   "A beats B"      holds if diff > 0 and p < alpha; does not hold if diff <= 0; else inconclusive.
 //   "A at least B"   holds if diff >= 0; does not hold if diff < 0 and p < alpha; else inconclusive.
-//   "A within d of B" holds if |diff| <= d; does not hold if |diff| > d and p < alpha; else inconclusive.
+//   "A within d of B" holds if the 90 % confidence interval of the paired difference lies inside +-d
+//                    (TOST at alpha = 0.05); does not hold if the 95 % interval lies outside +-d.
+//   "well under a millisecond": median prior-head + fusion time < 0.5 ms holds, >= 1 ms does not.
 // A claim made of several comparisons holds if all hold, does not hold if any does not hold.
 #pragma once
 

@@ -31,7 +31,8 @@ std::string Num(double v) {
 
 std::string Tick(double v) {
   char b[32];
-  if (std::fabs(v) >= 1000) std::snprintf(b, sizeof b, "1e%d", static_cast<int>(std::lround(std::log10(v))));
+  const double e = std::log10(std::fabs(v));
+  if (std::fabs(v) >= 1000 && std::fabs(e - std::round(e)) < 1e-9) std::snprintf(b, sizeof b, "1e%d", static_cast<int>(std::lround(e)));
   else std::snprintf(b, sizeof b, "%g", v);
   return b;
 }
