@@ -137,6 +137,12 @@ int RunReproduce(const ReproduceArgs& a) {
   in.paper = *paper;
   in.run = run;
   in.plots_dir = plots_rel;
+  {
+    std::ifstream notes(data_dir + "/notes.md");  // optional, written by people
+    std::stringstream ss;
+    ss << notes.rdbuf();
+    in.notes = ss.str();
+  }
   const ex::Report rep = ex::BuildReproductionReport(in);
   if (Status s = WriteFileAtomic(a.out, rep.markdown); !s.ok()) return Fail(s.message(), 1);
   for (const auto& [rel, text] : rep.files)

@@ -33,6 +33,7 @@ struct ReportInputs {
   std::string plots_dir = "reproduction";  // where the SVGs go, relative to the document
   double alpha = 0.05;
   double within = 0.05;  // "a few points" for the s = 1e4 asymptote claim
+  std::string notes;     // a hand-written interpretation, appended as the last section (empty: none)
 };
 
 struct Report {
