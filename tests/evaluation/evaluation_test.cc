@@ -67,7 +67,9 @@ TEST(Dataset, Hdf5RoundTrip) {
     const int64_t row = ep.frames + t;
     EXPECT_EQ((*ds)->SimState(row), TaskState(ep.sim_states.begin() + 2 * t, ep.sim_states.begin() + 2 * t + 2));
     EXPECT_EQ((*ds)->states()(row, 1), ep.states[2 * t + 1]);
-    if (t + 1 < ep.frames) EXPECT_EQ((*ds)->actions()(row, 0), ep.actions[2 * t]);
+    if (t + 1 < ep.frames) {
+      EXPECT_EQ((*ds)->actions()(row, 0), ep.actions[2 * t]);
+    }
   }
   EXPECT_TRUE(std::isnan((*ds)->actions()(ep.frames - 1, 0)));
   Image img;
