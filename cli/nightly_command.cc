@@ -81,12 +81,8 @@ int RunNightly(const NightlyArgs& a) {
     r.variant = s["name"].get<std::string>();  // cells are matched with the baseline by the pinned sweep's name
     runs.push_back(r);
   }
-  ex::LocalClusterOptions lo;
-  lo.db_path = a.db;
-  lo.workers = a.workers > 0 ? a.workers : std::max(1u, std::thread::hardware_concurrency());
-  lo.assets.models_dir = a.models_dir;
-  lo.assets.data_dir = a.data_dir;
-  lo.assets.eval_episodes = a.eval_episodes;
+  const ex::LocalClusterOptions lo =
+      ex::MakeLocalClusterOptions(a.db, a.workers, a.models_dir, a.data_dir, a.eval_episodes);
   const std::string token = ReadTokenFile(a.token_file, "PRISM_SUBMIT_TOKEN");
   json latency = json::object();
   ex::OutcomeTable outcomes;

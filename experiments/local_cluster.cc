@@ -1,5 +1,6 @@
 #include "experiments/local_cluster.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 
@@ -10,6 +11,17 @@
 #include "worker/worker.h"
 
 namespace prism::experiments {
+
+LocalClusterOptions MakeLocalClusterOptions(const std::string& db_path, int workers, const std::string& models_dir,
+                                            const std::string& data_dir, int eval_episodes) {
+  LocalClusterOptions o;
+  o.db_path = db_path;
+  o.workers = workers > 0 ? workers : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  o.assets.models_dir = models_dir;
+  o.assets.data_dir = data_dir;
+  o.assets.eval_episodes = eval_episodes;
+  return o;
+}
 
 StatusOr<std::unique_ptr<LocalCluster>> LocalCluster::Start(const LocalClusterOptions& o) {
   if (o.workers < 1) return InvalidArgument("--workers must be >= 1");

@@ -32,6 +32,10 @@ struct LocalClusterOptions {
   worker::AssetOptions assets;
 };
 
+// The options both commands build from their flags; workers <= 0 means one per core.
+LocalClusterOptions MakeLocalClusterOptions(const std::string& db_path, int workers, const std::string& models_dir,
+                                            const std::string& data_dir, int eval_episodes);
+
 class LocalCluster {
  public:
   static StatusOr<std::unique_ptr<LocalCluster>> Start(const LocalClusterOptions& options);
