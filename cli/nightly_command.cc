@@ -65,7 +65,8 @@ int RunNightly(const NightlyArgs& a) {
     for (const auto& t : ex::SweepTasks(s)) tasks.insert(t);
   // Every nightly runs fresh sweeps: the name carries the time (never a stored result), the code
   // digest of this binary and the models' digests (for people reading the server's sweep list).
-  std::string tag = " @" + ex::UtcNow() + " code:" + ex::ExecutableDigest();
+  const std::string code = ex::ExecutableDigest();  // hashes the binary: once
+  std::string tag = " @" + ex::UtcNow() + " code:" + code;
   for (const auto& task : tasks) {
     models[task] = ex::ModelDigest(a.models_dir + "/" + task);
     tag += " " + task + ":" + models[task].get<std::string>();
@@ -106,7 +107,7 @@ int RunNightly(const NightlyArgs& a) {
     if (!b.ok()) return Fail("plan benchmark: " + b.status().message());
     latency = *b;
   }
-  const json provenance = {{"created", ex::UtcNow()}, {"commit", PRISM_GIT_COMMIT}, {"code", ex::ExecutableDigest()},
+  const json provenance = {{"created", ex::UtcNow()}, {"commit", PRISM_GIT_COMMIT}, {"code", code},
                            {"machine", ex::MachineDescription()}, {"spec", a.spec}, {"planner_override", override_planner}, {"models", models},
                            {"sweep_seconds", sweep_seconds}};
   if (a.update) {

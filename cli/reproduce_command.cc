@@ -73,11 +73,12 @@ int RunReproduce(const ReproduceArgs& a) {
     std::vector<ex::SweepRun> runs;
     // Stored sweeps are reused only for the same code (this binary's digest), models and evaluation set;
     // --fresh adds the time, so everything runs again.
-    std::string tag = std::string(" @") + PRISM_GIT_COMMIT + " code:" + ex::ExecutableDigest() + " models pusht:" +
+    const std::string code = ex::ExecutableDigest();  // hashes the binary: once
+    std::string tag = std::string(" @") + PRISM_GIT_COMMIT + " code:" + code + " models pusht:" +
                       models["pusht"].get<std::string>() + " cube:" + models["cube"].get<std::string>() +
                       " eval:" + std::to_string(a.eval_episodes);
     if (a.fresh) tag += " " + ex::UtcNow();
-    run["code"] = ex::ExecutableDigest();
+    run["code"] = code;
     for (const auto& e : *experiments)
       for (const json& s : e.sweeps) {
         ex::SweepRun r;

@@ -5,6 +5,7 @@ add_library(prism_common STATIC
   util/random.cc
   util/progress.cc
   util/file_io.cc
+  util/stop_signal.cc
   planning/planner_config.cc
   planning/method.cc
   planning/gaussian_sampler.cc

@@ -99,8 +99,7 @@ StatusOr<NightlyComparison> CompareWithBaseline(const json& baseline, const Outc
       }
     }
   }
-  if (!latency.empty() && baseline.value("machine", std::string()) != "" &&
-      latency.begin()->is_object() && baseline.contains("machine"))
+  if (!lat.empty() && baseline.contains("machine"))
     t << "(latency baseline recorded on: " << baseline.value("machine", std::string("?")) << ")\n";
   out.report = {{"regression", out.regression},
                 {"regressions", regressions},

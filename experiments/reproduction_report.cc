@@ -205,6 +205,14 @@ std::string SuccessTable(const OutcomeTable& t, const json& paper, const std::ve
   return o.str();
 }
 
+// Adds the cell's mean +- std success rate at x (nothing when the cell was not run).
+void AddPoint(PlotSeries& s, double x, const CellOutcomes* c) {
+  if (!c) return;
+  s.x.push_back(x);
+  s.y.push_back(c->Rate().mean);
+  s.err.push_back(c->Rate().std);
+}
+
 }  // namespace
 
 Report BuildReproductionReport(const ReportInputs& in) {
@@ -258,12 +266,7 @@ Report BuildReproductionReport(const ReportInputs& in) {
     p.log_x = true;
     for (const std::string m : {"mppi", "mppi_warm", "prism_mppi", "prism_cem"}) {
       PlotSeries s{MethodName(m), {}, {}, {}};
-      for (int K : kKs)
-        if (const CellOutcomes* c = t.Find(MakeKey(task, m, K))) {
-          s.x.push_back(K);
-          s.y.push_back(c->Rate().mean);
-          s.err.push_back(c->Rate().std);
-        }
+      for (int K : kKs) AddPoint(s, K, t.Find(MakeKey(task, m, K)));
       if (!s.x.empty()) p.series.push_back(s);
     }
     if (const CellOutcomes* c = t.Find(MakeKey(task, "bc", 0))) p.references.push_back({"BC-only", c->Rate().mean});
@@ -352,19 +355,20 @@ Report BuildReproductionReport(const ReportInputs& in) {
     for (const auto& task : kTasks) md << " " << Both(t, paper, task, "mppi", 128) << " |";
     md << "\n| BC-only (reference) |";
     for (const auto& task : kTasks) md << " " << Both(t, paper, task, "bc", 0) << " |";
-    md << "\n\nThe paper: single peak near s ≈ 0.3–1; at s = 1e4 within ~2 points of vanilla (Cube 43 vs 44, PushT 59 vs 57).\n\n";
+    md << "\n\nThe paper: single peak near s ≈ 0.3–1; at s = 1e4 within ~2 points of vanilla (";
+    for (const auto& task : kTasks) {
+      const json p1e4 = paper.value("prior_scale_1e4", json::object()).value(task, json::object());
+      if (task != kTasks.front()) md << ", ";
+      md << TaskName(task) << " " << p1e4.value("prism_mppi", json("?")).dump() << " vs " << p1e4.value("mppi", json("?")).dump();
+    }
+    md << ").\n\n";
     for (const auto& task : kTasks) {
       PlotSpec p;
       p.title = TaskName(task) + ": PRISM-MPPI success against prior scale s (K = 128)";
       p.x_label = "prior scale s";
       p.log_x = true;
       PlotSeries s{"PRISM-MPPI", {}, {}, {}};
-      for (double sc : scales)
-        if (const CellOutcomes* c = t.Find(MakeKey(task, "prism_mppi", 128, sc))) {
-          s.x.push_back(sc);
-          s.y.push_back(c->Rate().mean);
-          s.err.push_back(c->Rate().std);
-        }
+      for (double sc : scales) AddPoint(s, sc, t.Find(MakeKey(task, "prism_mppi", 128, sc)));
       if (s.x.empty()) continue;
       p.series.push_back(s);
       if (const CellOutcomes* c = t.Find(MakeKey(task, "mppi", 128))) p.references.push_back({"vanilla MPPI", c->Rate().mean});

@@ -207,24 +207,28 @@ void HttpApi::Results(const httplib::Request& req, httplib::Response& res) {
   SendJson(res, 200, body);
 }
 
-void HttpApi::Episodes(const httplib::Request& req, httplib::Response& res) {
+namespace {
+
+// {"sweep": id, <key>: [row.ToJson(), ...]} for GET /v1/sweeps/{id}/episodes and .../jobs.
+template <typename Load>
+void SendSweepRows(const httplib::Request& req, httplib::Response& res, const char* key, Load load) {
   auto id = ParseId(req.matches[1]);
   if (!id) return SendProblem(req, res, 404, "no such sweep");
-  auto rows = store_.SweepEpisodes(*id);
+  auto rows = load(*id);
   if (!rows.ok()) return SendStatus(req, res, rows.status());
   json list = json::array();
   for (const auto& r : *rows) list.push_back(r.ToJson());
-  SendJson(res, 200, {{"sweep", *id}, {"episodes", list}});
+  SendJson(res, 200, {{"sweep", *id}, {key, list}});
+}
+
+}  // namespace
+
+void HttpApi::Episodes(const httplib::Request& req, httplib::Response& res) {
+  SendSweepRows(req, res, "episodes", [this](int64_t id) { return store_.SweepEpisodes(id); });
 }
 
 void HttpApi::Jobs(const httplib::Request& req, httplib::Response& res) {
-  auto id = ParseId(req.matches[1]);
-  if (!id) return SendProblem(req, res, 404, "no such sweep");
-  auto rows = store_.SweepJobs(*id);
-  if (!rows.ok()) return SendStatus(req, res, rows.status());
-  json list = json::array();
-  for (const auto& r : *rows) list.push_back(r.ToJson());
-  SendJson(res, 200, {{"sweep", *id}, {"jobs", list}});
+  SendSweepRows(req, res, "jobs", [this](int64_t id) { return store_.SweepJobs(id); });
 }
 
 void HttpApi::Dashboard(const httplib::Request& req, httplib::Response& res) {

@@ -1,27 +1,15 @@
 // prism-server: the evaluation service's HTTP API and job store (docs/server.md).
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <cerrno>
-#include <csignal>
 #include <cstdlib>
 #include <iostream>
-#include <thread>
 
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "common/util/stop_signal.h"
 #include "server/auth.h"
 #include "server/server.h"
 
 namespace {
-
-int g_signal_pipe[2] = {-1, -1};
-
-void OnSignal(int sig) {
-  const char c = static_cast<char>(sig);
-  [[maybe_unused]] ssize_t n = ::write(g_signal_pipe[1], &c, 1);
-}
 
 std::string Env(const char* name) {
   const char* v = std::getenv(name);
@@ -71,36 +59,23 @@ int main(int argc, char** argv) {
   cfg.store.backoff_max_ms = static_cast<int64_t>(backoff_max_s * 1000);
   cfg.reap_interval_ms = static_cast<int>(std::clamp(lease_s * 250.0, 50.0, 1000.0));
 
-  // Signals go to one thread that asks the server to stop; every other thread blocks them.
-  // SIGTERM/SIGINT: a handler (any thread may take the signal; libraries can start threads
-  // before main) writes one byte to a pipe; a waiting thread turns that into a stop.
-  if (::pipe2(g_signal_pipe, O_CLOEXEC) != 0) return 1;
-  struct sigaction sa = {};
-  sa.sa_handler = OnSignal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGTERM, &sa, nullptr);
-  sigaction(SIGINT, &sa, nullptr);
-  std::signal(SIGPIPE, SIG_IGN);
-
   auto server = Server::Create(cfg);
   if (!server.ok()) {
     spdlog::critical("event=start_failed error=\"{}\"", server.status().message());
     std::cerr << "prism-server: " << server.status().message() << "\n";
     return 1;
   }
-  std::thread waiter([&] {
-    char sig = 0;
-    while (::read(g_signal_pipe[0], &sig, 1) < 0 && errno == EINTR) {
-    }
-    if (sig == 0) return;  // our own wake-up at exit
-    spdlog::info("event=signal signal={} action=stop_accepting_and_drain", static_cast<int>(sig));
+  // SIGTERM/SIGINT: stop accepting, finish in-flight requests, return from Run().
+  auto watcher = prism::StopSignalWatcher::Start([&](int sig) {
+    spdlog::info("event=signal signal={} action=stop_accepting_and_drain", sig);
     (*server)->Stop();
   });
-  Status st = (*server)->Run();
-  const char wake = 0;
-  while (::write(g_signal_pipe[1], &wake, 1) < 0 && errno == EINTR) {
+  if (!watcher.ok()) {
+    std::cerr << "prism-server: " << watcher.status().message() << "\n";
+    return 1;
   }
-  waiter.join();
+  Status st = (*server)->Run();
+  watcher->reset();
   if (!st.ok()) {
     spdlog::critical("event=serve_failed error=\"{}\"", st.message());
     std::cerr << "prism-server: " << st.message() << "\n";

@@ -1,27 +1,11 @@
 // prism-worker: claims evaluation jobs from prism-server and runs them in-process.
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <cerrno>
-#include <csignal>
 #include <cstdlib>
-#include <thread>
 
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "common/util/stop_signal.h"
 #include "worker/worker.h"
-
-namespace {
-
-int g_signal_pipe[2] = {-1, -1};
-
-void OnSignal(int sig) {
-  const char c = static_cast<char>(sig);
-  [[maybe_unused]] ssize_t n = ::write(g_signal_pipe[1], &c, 1);
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   using namespace prism::worker;
@@ -50,29 +34,14 @@ int main(int argc, char** argv) {
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e%z level=%l prog=prism-worker %v");
   spdlog::set_level(spdlog::level::from_str(log_level));
 
-  // SIGTERM/SIGINT: a handler (any thread may take the signal; libraries can start threads
-  // before main) writes one byte to a pipe; a waiting thread turns that into a stop.
-  if (::pipe2(g_signal_pipe, O_CLOEXEC) != 0) return 1;
-  struct sigaction sa = {};
-  sa.sa_handler = OnSignal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGTERM, &sa, nullptr);
-  sigaction(SIGINT, &sa, nullptr);
-  std::signal(SIGPIPE, SIG_IGN);
-
   Worker worker(o);
-  std::thread waiter([&] {
-    char sig = 0;
-    while (::read(g_signal_pipe[0], &sig, 1) < 0 && errno == EINTR) {
-    }
-    if (sig == 0) return;  // our own wake-up at exit
-    spdlog::info("event=signal signal={} action=finish_batch_and_release", static_cast<int>(sig));
+  // SIGTERM/SIGINT: finish the current sub-batch, release the lease, exit.
+  auto watcher = prism::StopSignalWatcher::Start([&](int sig) {
+    spdlog::info("event=signal signal={} action=finish_batch_and_release", sig);
     worker.RequestStop();
   });
+  if (!watcher.ok()) return 1;
   const int rc = worker.Run();
-  const char wake = 0;
-  while (::write(g_signal_pipe[1], &wake, 1) < 0 && errno == EINTR) {
-  }
-  waiter.join();
+  watcher->reset();
   return rc;
 }
