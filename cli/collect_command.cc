@@ -58,6 +58,10 @@ void RegisterCollect(CLI::App& app) {
       ->check(CLI::Range(1, 256));
   cmd->add_option("--max-steps", a->o.max_steps, "step limit per episode (default: pusht 300, cube 200)")->check(CLI::Range(1, 100000));
   cmd->add_option("--noise", a->o.action_noise, "expert action noise std (default: pusht 0.2, cube 0.1)")->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--noisy-fraction", a->o.noisy_fraction,
+                  "share of episodes (seeded per episode) run with --noisy-noise instead: off-expert actions for the world model")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--noisy-noise", a->o.noisy_action_noise, "action noise std of the noisy episodes")->check(CLI::Range(0.0, 10.0));
   cmd->add_flag("--json", a->json, "print a JSON summary on stdout");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
   cmd->callback([a] { SetExitCode(RunCollect(*a)); });

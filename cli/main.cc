@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   prism::cli::RegisterBench(app);
   prism::cli::RegisterCollect(app);
   prism::cli::RegisterEval(app);
+  prism::cli::RegisterProbe(app);
   prism::cli::RegisterReproduce(app);
   prism::cli::RegisterNightly(app);
 #ifdef PRISM_WITH_TRAINING

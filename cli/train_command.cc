@@ -30,8 +30,8 @@ int RunTrainWm(TrainWmArgs a) {
   auto r = train::TrainWorldModel(a.o);
   if (!r.ok()) { std::cerr << "prism train-wm: " << r.status().ToString() << "\n"; return 1; }
   if (a.json) std::cout << r->dump(2) << "\n";
-  else std::printf("world model -> %s (best epoch %d, val %.4f, %.0f s)\n", a.o.out.c_str(), (*r)["best_epoch"].get<int>(),
-                   (*r)["best_val_total"].get<double>(), (*r)["wall_seconds"].get<double>());
+  else std::printf("world model -> %s (best epoch %d, val pred + rollout %.4f, %.0f s)\n", a.o.out.c_str(), (*r)["best_epoch"].get<int>(),
+                   (*r)["best_val_select"].get<double>(), (*r)["wall_seconds"].get<double>());
   return 0;
 }
 

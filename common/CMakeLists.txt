@@ -38,5 +38,6 @@ add_library(prism_evaluation STATIC
   policy/oracle_policy.cc
   evaluation/protocol.cc
   evaluation/evaluation.cc
+  evaluation/world_model_probe.cc
 )
-target_link_libraries(prism_evaluation PUBLIC prism_dataset prism_tasks)
+target_link_libraries(prism_evaluation PUBLIC prism_dataset prism_tasks prism_stats)

@@ -126,7 +126,14 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
   sro.directions = o.sigreg_directions;
 
   const std::string stem = (std::filesystem::path(o.out).parent_path() / std::filesystem::path(o.out).stem()).string();
+  {
+    std::error_code ec;
+    const auto dir = std::filesystem::path(o.out).parent_path();
+    if (!dir.empty()) std::filesystem::create_directories(dir, ec);
+    if (ec) return FailedPrecondition("cannot create the output folder '" + dir.string() + "': " + ec.message());
+  }
   std::ofstream csv(stem + ".csv");
+  if (!csv) return FailedPrecondition("cannot write '" + stem + ".csv'");
   csv << "epoch,step,train_pred,train_sigreg,train_rollout,val_pred,val_sigreg,val_rollout,val_total,lr,seconds\n";
   nlohmann::json epochs = nlohmann::json::array();
   double best = INFINITY;
@@ -186,7 +193,8 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
       vr /= chunks;
       torch::manual_seed(o.seed + 1000 + static_cast<uint64_t>(epoch));  // training draws stay seeded after val
     }
-    // Checkpoints are chosen by the training objective on validation windows.
+    // Checkpoints are chosen by the validation prediction + rollout error. The eval-mode SIGReg term (BatchNorm
+    // running statistics) swings 11-137 between epochs and would dominate; it is logged, not selected on.
     const double vt = vp + o.sigreg_lambda * vs + o.rollout_weight * vr, tp = sum_pred / std::max(1L, count), ts = sum_sig / std::max(1L, count);
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     const double tr_roll = sum_roll / std::max(1L, count);
@@ -201,8 +209,9 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
     if (o.progress)
       std::fprintf(stderr, "epoch %d: train pred %.4f sigreg %.3f rollout %.4f | val %.4f (pred %.4f, sigreg %.3f, rollout %.4f)\n",
                    epoch + 1, tp, ts, tr_roll, vt, vp, vs, vr);
-    if (vt < best) {
-      best = vt;
+    const double select = vp + o.rollout_weight * vr;
+    if (select < best) {
+      best = select;
       best_epoch = epoch + 1;
       nlohmann::json prov = {{"dataset", o.data},
                              {"dataset_seed", ds->attributes().value("seed", nlohmann::json(nullptr))},
@@ -220,6 +229,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
                              {"val_pred", vp},
                              {"val_sigreg", vs},
                              {"val_total", vt},
+                             {"val_select", select},
                              {"train_pred", tp},
                              {"wall_seconds", secs},
                              {"git_commit", PRISM_GIT_COMMIT}};
@@ -239,7 +249,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   int64_t params = 0;
   for (const auto& p : wm->parameters()) params += p.numel();
-  return nlohmann::json{{"out", o.out},           {"best_epoch", best_epoch}, {"best_val_total", best},
+  return nlohmann::json{{"out", o.out},           {"best_epoch", best_epoch}, {"best_val_select", best},
                         {"epochs", epochs},       {"wall_seconds", secs},     {"params", params},
                         {"train_windows", n_train}, {"val_windows", w.val.size()}, {"stopped_by_time_limit", out_of_time},
                         {"config", c.ToJson()}};

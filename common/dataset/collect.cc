@@ -23,6 +23,12 @@ nlohmann::json CollectSummary::ToJson() const {
 int DefaultMaxSteps(const std::string& task) { return task == "cube" ? 200 : 300; }
 double DefaultActionNoise(const std::string& task) { return task == "cube" ? 0.1 : 0.2; }
 
+bool IsNoisyEpisode(uint64_t seed, int episode, double noisy_fraction) {
+  if (noisy_fraction <= 0) return false;
+  const double u = static_cast<double>(DeriveKey({seed, static_cast<uint64_t>(episode), 2}) >> 11) * 0x1.0p-53;
+  return u < noisy_fraction;
+}
+
 Status CollectEpisode(Task& task, Expert& expert, uint64_t seed, int episode, int image_size, int max_steps,
                       Episode* out) {
   const int a = task.action_dim();
@@ -60,10 +66,15 @@ StatusOr<CollectSummary> Collect(const CollectOptions& o) {
   if (o.image_size < 8 || o.image_size > 1024) return InvalidArgument("collect: --image-size must be in [8, 1024]");
   if (o.workers < 1) return InvalidArgument("collect: --workers must be >= 1");
   if (o.out.empty()) return InvalidArgument("collect: --out is required");
+  if (o.noisy_fraction < 0 || o.noisy_fraction > 1) return InvalidArgument("collect: --noisy-fraction must be in [0, 1]");
+  if (o.noisy_fraction > 0 && o.noisy_action_noise <= 0)
+    return InvalidArgument("collect: --noisy-fraction needs --noisy-noise > 0");
   PRISM_ASSIGN_OR_RETURN(auto probe, MakeTask(o.task));
   const int max_steps = o.max_steps > 0 ? o.max_steps : DefaultMaxSteps(o.task);
   ExpertOptions eo;
   eo.action_noise = o.action_noise >= 0 ? o.action_noise : DefaultActionNoise(o.task);
+  ExpertOptions noisy_eo;
+  noisy_eo.action_noise = o.noisy_action_noise;
   probe->Reset(0);
   PRISM_ASSIGN_OR_RETURN(auto writer, EpisodeWriter::Create(o.out, o.image_size, probe->action_dim(),
                                                             static_cast<int>(probe->ObservationState().size()),
@@ -81,7 +92,11 @@ StatusOr<CollectSummary> Collect(const CollectOptions& o) {
     pool.emplace_back([&] {
       auto task = MakeTask(o.task);
       auto expert = MakeExpert(o.task, eo);
-      Status st = !task.ok() ? task.status() : !expert.ok() ? expert.status() : Status::Ok();
+      auto noisy_expert = MakeExpert(o.task, noisy_eo);
+      Status st = !task.ok()           ? task.status()
+                  : !expert.ok()       ? expert.status()
+                  : !noisy_expert.ok() ? noisy_expert.status()
+                                       : Status::Ok();
       for (int e = next.fetch_add(1); st.ok() && e < o.episodes && !stop; e = next.fetch_add(1)) {
         // Bound the out-of-order window so memory stays small whatever the worker count.
         {
@@ -89,7 +104,8 @@ StatusOr<CollectSummary> Collect(const CollectOptions& o) {
           cv.wait(lock, [&] { return stop || static_cast<int>(done.size()) < 4 * threads; });
         }
         Episode ep;
-        st = CollectEpisode(**task, **expert, o.seed, e, o.image_size, max_steps, &ep);
+        Expert& ex = IsNoisyEpisode(o.seed, e, o.noisy_fraction) ? **noisy_expert : **expert;
+        st = CollectEpisode(**task, ex, o.seed, e, o.image_size, max_steps, &ep);
         if (!st.ok()) break;
         std::lock_guard lock(mu);
         done.emplace(e, std::move(ep));
@@ -147,6 +163,10 @@ StatusOr<CollectSummary> Collect(const CollectOptions& o) {
                           {"max_steps", max_steps},
                           {"action_dim", probe->action_dim()},
                           {"git_commit", PRISM_GIT_COMMIT}};  // no timings: the same seed gives the same bytes
+  if (o.noisy_fraction > 0) {  // only then, so datasets without noisy episodes keep their bytes
+    attrs["noisy_fraction"] = o.noisy_fraction;
+    attrs["noisy_action_noise"] = o.noisy_action_noise;
+  }
   PRISM_RETURN_IF_ERROR(writer->Finish(attrs));
   bar.Finish("expert success " + std::to_string(successes) + "/" + std::to_string(written));
   return s;

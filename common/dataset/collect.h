@@ -29,6 +29,11 @@ struct CollectOptions {
   int workers = 1;
   int max_steps = 0;          // 0: the task's default (pusht 300, cube 200)
   double action_noise = -1;   // < 0: the task's default (pusht 0.2, cube 0.1: diverse data for the world model)
+  // A seeded share of the episodes runs with a larger noise, so the world model also sees actions far from the
+  // expert's (a planner proposes such actions; a model trained on expert actions alone is exploited by them).
+  // Episode e is noisy iff a uniform draw from (seed, e) is below noisy_fraction.
+  double noisy_fraction = 0;
+  double noisy_action_noise = 0;
   bool progress = true;
   const std::atomic<bool>* cancel = nullptr;  // set to stop early (the output is then not written)
 };
@@ -44,6 +49,9 @@ struct CollectSummary {
 
 int DefaultMaxSteps(const std::string& task);
 double DefaultActionNoise(const std::string& task);
+
+// Whether episode e of `seed` uses the larger noise (a pure function of seed, e and the fraction).
+bool IsNoisyEpisode(uint64_t seed, int episode, double noisy_fraction);
 
 // Runs one expert episode (exposed for tests and the evaluation-set generator).
 Status CollectEpisode(Task& task, Expert& expert, uint64_t seed, int episode, int image_size, int max_steps,

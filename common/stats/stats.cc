@@ -6,6 +6,7 @@
 
 #include <gsl/gsl_cdf.h>
 #include <gsl/gsl_errno.h>
+#include <gsl/gsl_statistics_double.h>
 
 namespace prism {
 namespace {
@@ -86,6 +87,36 @@ McNemarResult McNemarExact(int b, int c) {
   const double tail = gsl_cdf_binomial_P(static_cast<unsigned>(std::min(r.b, r.c)), 0.5, static_cast<unsigned>(n));
   r.p_value = std::min(1.0, 2.0 * tail);
   return r;
+}
+
+std::optional<double> SpearmanCorrelation(const std::vector<double>& a, const std::vector<double>& b) {
+  if (a.size() != b.size() || a.size() < 2) return std::nullopt;
+  auto constant = [](const std::vector<double>& v) { return std::all_of(v.begin(), v.end(), [&](double x) { return x == v[0]; }); };
+  if (constant(a) || constant(b)) return std::nullopt;
+  std::vector<double> work(2 * a.size());
+  return gsl_stats_spearman(a.data(), 1, b.data(), 1, a.size(), work.data());
+}
+
+std::optional<double> RocAuc(const std::vector<double>& score, const std::vector<bool>& positive) {
+  if (score.size() != positive.size()) return std::nullopt;
+  std::vector<size_t> order(score.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return score[x] < score[y]; });
+  // Average ranks (1-based) over tie groups, then U = sum of positive ranks - P(P+1)/2.
+  double rank_sum = 0;
+  long pos = 0;
+  for (size_t i = 0; i < order.size();) {
+    size_t j = i;
+    while (j < order.size() && score[order[j]] == score[order[i]]) ++j;
+    const double avg_rank = 0.5 * (static_cast<double>(i + 1) + static_cast<double>(j));
+    for (size_t k = i; k < j; ++k)
+      if (positive[order[k]]) rank_sum += avg_rank, ++pos;
+    i = j;
+  }
+  const long neg = static_cast<long>(score.size()) - pos;
+  if (pos == 0 || neg == 0) return std::nullopt;
+  const double u = rank_sum - 0.5 * static_cast<double>(pos) * static_cast<double>(pos + 1);
+  return u / (static_cast<double>(pos) * static_cast<double>(neg));
 }
 
 }  // namespace prism

@@ -1,5 +1,6 @@
 // Statistics for evaluation results: mean and sample standard deviation, the
-// median, a paired t-test (two-sided), and McNemar's exact test.
+// median, a paired t-test (two-sided), McNemar's exact test, and the rank
+// measures of the world-model probe (Spearman correlation, ROC AUC).
 //
 // Conventions:
 //   * std is the sample standard deviation (divisor n - 1); 0 when n < 2.
@@ -54,5 +55,15 @@ struct McNemarResult {
 };
 
 McNemarResult McNemarExact(int b, int c);
+
+// Spearman's rank correlation of a[i] with b[i] (ties get their average rank; GSL's
+// gsl_stats_spearman). Absent for unequal lengths, fewer than two values, or a
+// constant side (the correlation is undefined).
+std::optional<double> SpearmanCorrelation(const std::vector<double>& a, const std::vector<double>& b);
+
+// ROC AUC: the probability that a random positive scores higher than a random
+// negative, ties counting one half (the Mann-Whitney U statistic / (P * N)).
+// Absent without at least one positive and one negative.
+std::optional<double> RocAuc(const std::vector<double>& score, const std::vector<bool>& positive);
 
 }  // namespace prism

@@ -2,7 +2,7 @@
 # Every prism subcommand answers --help with a usage text and exit code 0.
 set -euo pipefail
 prism="$1"
-for cmd in "" "demo" "bench" "bench plan" "collect" "eval" "reproduce" "nightly"; do
+for cmd in "" "demo" "bench" "bench plan" "collect" "eval" "probe" "reproduce" "nightly"; do
   out=$($prism $cmd --help)
   echo "$out" | grep -qi "usage" || { echo "no usage text for 'prism $cmd --help'"; exit 1; }
 done

@@ -36,6 +36,28 @@ std::string WritePointDataset(const std::string& name, int episodes, uint64_t se
   return path;
 }
 
+TEST(Collect, NoisyEpisodesAreASeededShare) {
+  int noisy = 0;
+  for (int e = 0; e < 400; ++e) {
+    EXPECT_FALSE(IsNoisyEpisode(0, e, 0.0));
+    EXPECT_TRUE(IsNoisyEpisode(0, e, 1.0));
+    EXPECT_EQ(IsNoisyEpisode(3, e, 0.5), IsNoisyEpisode(3, e, 0.5));
+    noisy += IsNoisyEpisode(3, e, 0.5);
+  }
+  EXPECT_GT(noisy, 150);  // ~Binomial(400, 0.5): 200 +- 10
+  EXPECT_LT(noisy, 250);
+  // A larger fraction keeps every episode a smaller one made noisy (the same uniform draw).
+  for (int e = 0; e < 400; ++e)
+    if (IsNoisyEpisode(3, e, 0.2)) EXPECT_TRUE(IsNoisyEpisode(3, e, 0.6));
+  CollectOptions o;
+  o.task = "pusht";
+  o.out = TempPath("prism_noisy_bad.h5");
+  o.noisy_fraction = 0.5;  // without --noisy-noise
+  auto s = Collect(o);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.status().message().find("--noisy-noise"), std::string::npos) << s.status().message();
+}
+
 TEST(Dataset, Hdf5RoundTrip) {
   PointTask task;
   PointExpert expert;

@@ -73,5 +73,25 @@ TEST(Stats, McNemarExactByHand) {
   EXPECT_EQ(McNemarExact(3, 4).b, 3);
 }
 
+TEST(Stats, SpearmanByHand) {
+  // Monotone but not linear: rho = 1; reversed: -1.
+  EXPECT_NEAR(*SpearmanCorrelation({1, 2, 3, 4}, {1, 4, 9, 100}), 1.0, 1e-12);
+  EXPECT_NEAR(*SpearmanCorrelation({1, 2, 3, 4}, {8, 4, 2, 1}), -1.0, 1e-12);
+  // Ranks (1 2 3 4) vs (2 1 4 3): d^2 sum = 4, rho = 1 - 6 * 4 / (4 * 15) = 0.6.
+  EXPECT_NEAR(*SpearmanCorrelation({1, 2, 3, 4}, {20, 10, 40, 30}), 0.6, 1e-12);
+  EXPECT_FALSE(SpearmanCorrelation({1, 1, 1}, {1, 2, 3}).has_value());  // constant side
+  EXPECT_FALSE(SpearmanCorrelation({1}, {1}).has_value());
+  EXPECT_FALSE(SpearmanCorrelation({1, 2}, {1, 2, 3}).has_value());
+}
+
+TEST(Stats, RocAucByHand) {
+  EXPECT_NEAR(*RocAuc({0.9, 0.8, 0.2, 0.1}, {true, true, false, false}), 1.0, 1e-12);
+  EXPECT_NEAR(*RocAuc({0.1, 0.2, 0.8, 0.9}, {true, true, false, false}), 0.0, 1e-12);
+  // Positives 0.8, 0.3; negatives 0.5, 0.3: pairs (0.8>0.5) 1, (0.8>0.3) 1, (0.3<0.5) 0, (0.3=0.3) 0.5 -> 2.5 / 4.
+  EXPECT_NEAR(*RocAuc({0.8, 0.3, 0.5, 0.3}, {true, true, false, false}), 0.625, 1e-12);
+  EXPECT_FALSE(RocAuc({0.1, 0.2}, {true, true}).has_value());
+  EXPECT_FALSE(RocAuc({0.1}, {true, false}).has_value());
+}
+
 }  // namespace
 }  // namespace prism

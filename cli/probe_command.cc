@@ -1,0 +1,92 @@
+// prism probe: why a world model does or does not plan (see common/evaluation/world_model_probe.h).
+#include <iostream>
+
+#include "cli/commands.h"
+#include "common/evaluation/world_model_probe.h"
+
+namespace prism::cli {
+namespace {
+
+struct ProbeArgs {
+  std::string task, method = "cem", models, data, planner_json;
+  int k = 300, pairs = 50;
+  uint64_t seed = 0;
+  bool json = false, quiet = false;
+};
+
+int Fail(const std::string& msg, int code = 2) {
+  std::cerr << "prism probe: " << msg << "\n";
+  return code;
+}
+
+int RunProbe(const ProbeArgs& a) {
+  ProbeOptions o;
+  o.task = a.task;
+  auto m = ParseMethod(a.method);
+  if (!m.ok()) return Fail(m.status().message());
+  o.method = *m;
+  if (!a.planner_json.empty()) {
+    auto j = nlohmann::json::parse(a.planner_json, nullptr, false);
+    if (j.is_discarded()) return Fail("--planner is not valid JSON");
+    if (Status st = o.planner.ApplyJson(j); !st.ok()) return Fail(st.message());
+  }
+  o.planner.samples = a.k;
+  o.seed = a.seed;
+  o.pairs = a.pairs;
+  o.progress = !a.quiet;
+  const std::string data_path = a.data.empty() ? "data/" + a.task + "-eval.h5" : a.data;
+  auto data = EpisodeDataset::Open(data_path);
+  if (!data.ok()) return Fail(data.status().message(), 1);
+  const std::string dir = a.models.empty() ? "models/" + a.task : a.models;
+  auto models = ModelBundle::Load(dir, MethodUsesPrior(o.method));
+  if (!models.ok()) return Fail(models.status().ToString(), 1);
+  auto r = ProbeWorldModel(o, **data, *models);
+  if (!r.ok()) return Fail(r.status().ToString(), 1);
+  nlohmann::json j = r->ToJson();
+  j["task"] = a.task;
+  j["method"] = a.method;
+  j["K"] = o.planner.samples;
+  j["seed"] = o.seed;
+  j["models"] = dir;
+  j["data"] = data_path;
+  j["planner"] = o.planner.ToJson();
+  if (a.json) {
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  std::printf("%s, %d start/goal pairs (seed %llu), models %s\n", a.task.c_str(), o.pairs,
+              static_cast<unsigned long long>(o.seed), dir.c_str());
+  std::printf("  cost ranking   Spearman(embedding distance, true distance) along the expert frames: %.3f (1 = same order)\n",
+              r->spearman_mean);
+  std::printf("                 ROC AUC of the embedding distance for success frames: %.3f (%d of %d frames succeed; 0.5 = chance)\n",
+              r->success_auc, r->success_frames, r->frames);
+  std::printf("  predictor      expert actions' model cost / start cost, median: %.3f (0 = perfect prediction, 1 = no better than not moving)\n",
+              r->expert_cost_ratio_median);
+  std::printf("  search         %s K=%d plan cheaper than the expert's actions: %.0f%% of pairs\n", a.method.c_str(),
+              o.planner.samples, 100 * r->plan_below_expert);
+  std::printf("  open loop      expert actions succeed %.0f%%, the plan succeeds %.0f%%; exploited (plan cheaper, fails, expert succeeds) %.0f%%\n",
+              100 * r->expert_success_rate, 100 * r->plan_success_rate, 100 * r->exploited);
+  std::printf("  %.1f s\n", r->seconds);
+  return 0;
+}
+
+}  // namespace
+
+void RegisterProbe(CLI::App& app) {
+  auto a = std::make_shared<ProbeArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "probe", "Diagnose a world model on evaluation pairs: cost ranking, prediction error, search vs model failures");
+  cmd->add_option("--task", a->task, "pusht or cube")->required();
+  cmd->add_option("--method", a->method, "planner whose single plan call is probed (default cem)");
+  cmd->add_option("--K", a->k, "candidates per iteration (default 300, the LeWM CEM setting)")->check(CLI::Range(1, 1 << 20));
+  cmd->add_option("--pairs", a->pairs, "start/goal pairs (the first N of prism eval's seed)")->check(CLI::Range(1, 100000));
+  cmd->add_option("--seed", a->seed, "evaluation seed: picks the pairs and the planner's noise");
+  cmd->add_option("--models", a->models, "directory with wm.safetensors (and prior.safetensors) (default models/<task>)");
+  cmd->add_option("--data", a->data, "evaluation set (default data/<task>-eval.h5)");
+  cmd->add_option("--planner", a->planner_json, "planner overrides as JSON, e.g. '{\"iterations\": 10}'");
+  cmd->add_flag("--json", a->json, "print JSON with per-pair records");
+  cmd->add_flag("--quiet", a->quiet, "no progress bar");
+  cmd->callback([a] { SetExitCode(RunProbe(*a)); });
+}
+
+}  // namespace prism::cli

@@ -1,0 +1,169 @@
+#include "common/evaluation/world_model_probe.h"
+
+#include <chrono>
+
+#include "common/policy/latent_planner.h"
+#include "common/stats/stats.h"
+#include "common/util/progress.h"
+#include "common/util/random.h"
+
+namespace prism {
+namespace {
+
+// Executes `steps` env actions (A x steps, raw) from the current state; success is latched.
+bool ExecuteOpenLoop(Task& task, const Eigen::MatrixXf& actions, const TaskState& goal, double* distance) {
+  bool success = false;
+  for (Eigen::Index t = 0; t < actions.cols(); ++t) {
+    task.Step(actions.col(t).data());
+    success = success || task.IsSuccess(goal);
+  }
+  *distance = task.Distance(goal);
+  return success;
+}
+
+}  // namespace
+
+nlohmann::json ProbePair::ToJson() const {
+  return {{"start_row", start_row},           {"goal_row", goal_row},         {"spearman", spearman},
+          {"cost_start", cost_start},         {"cost_expert", cost_expert},   {"cost_plan", cost_plan},
+          {"expert_success", expert_success}, {"plan_success", plan_success}, {"expert_distance", expert_distance},
+          {"plan_distance", plan_distance}};
+}
+
+nlohmann::json ProbeResult::ToJson() const {
+  nlohmann::json p = nlohmann::json::array();
+  for (const auto& x : pairs) p.push_back(x.ToJson());
+  return {{"spearman_mean", spearman_mean},
+          {"success_auc", success_auc},
+          {"success_frames", success_frames},
+          {"frames", frames},
+          {"expert_cost_ratio_median", expert_cost_ratio_median},
+          {"plan_below_expert", plan_below_expert},
+          {"expert_success_rate", expert_success_rate},
+          {"plan_success_rate", plan_success_rate},
+          {"exploited", exploited},
+          {"seconds", seconds},
+          {"pairs", p}};
+}
+
+StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDataset& data, const ModelBundle& models) {
+  PRISM_RETURN_IF_ERROR(o.planner.Validate());
+  if (o.pairs < 1) return InvalidArgument("probe: pairs must be >= 1");
+  if (o.method == Method::kOracleMppi) return InvalidArgument("probe: oracle_mppi has no world model to probe");
+  if (!models.world_model) return FailedPrecondition("probe: needs a world model (--models DIR)");
+  if (MethodUsesPrior(o.method) && !models.prior)
+    return FailedPrecondition("probe: method '" + std::string(MethodName(o.method)) + "' needs prior.safetensors");
+  if (!data.task().empty() && data.task() != o.task)
+    return InvalidArgument("evaluation set '" + data.path() + "' was collected for task '" + data.task() + "', not '" + o.task + "'");
+  const WorldModel& wm = *models.world_model;
+  const WorldModelConfig& c = wm.config();
+  if (c.action_block != o.planner.action_block)
+    return InvalidArgument("probe: planner action_block " + std::to_string(o.planner.action_block) +
+                           " differs from the world model's " + std::to_string(c.action_block));
+  const int steps = o.planner.horizon * o.planner.action_block;
+  if (steps != o.protocol.goal_offset)
+    return InvalidArgument("probe: the plan covers " + std::to_string(steps) + " env steps but the goal is " +
+                           std::to_string(o.protocol.goal_offset) + " steps ahead; the expert comparison needs them equal");
+  std::optional<ActionScaler> scaler;
+  if (models.prior) scaler = models.prior->scaler();
+  else if (wm.scaler()) scaler = *wm.scaler();
+  if (!scaler) return InvalidArgument("probe: the world-model file has no 'scaler' metadata and no prior was given");
+
+  PRISM_ASSIGN_OR_RETURN(std::vector<StartGoal> sgs, ChooseStartGoals(data, o.protocol, o.seed, o.pairs));
+  PRISM_ASSIGN_OR_RETURN(std::unique_ptr<Task> task, MakeTask(o.task));
+  if (task->action_dim() != c.action_dim)
+    return InvalidArgument("world model has action_dim " + std::to_string(c.action_dim) + ", task '" + o.task + "' has " +
+                           std::to_string(task->action_dim()));
+  PRISM_ASSIGN_OR_RETURN(auto planner, LatentPlanner::Create(o.method, o.planner, &wm,
+                                                             MethodUsesPrior(o.method) ? models.prior.get() : nullptr));
+  const int a = c.action_dim, d = c.embed_dim, hist = c.history;
+  EncoderWorkspace enc;
+  RolloutWorkspace roll;
+  Eigen::VectorXf z_goal, z, history(static_cast<Eigen::Index>(hist) * d), plan;
+  Eigen::MatrixXf expert(a, steps), final_z;
+  Image img;
+  auto encode_state = [&](const TaskState& s, Eigen::VectorXf* out) -> Status {
+    PRISM_RETURN_IF_ERROR(task->SetState(s));
+    PRISM_RETURN_IF_ERROR(task->Render(c.image_size, &img));
+    return wm.Encode(img, &enc, out);
+  };
+
+  ProbeResult r;
+  std::vector<double> pooled_score, ratios;
+  std::vector<bool> pooled_success;
+  double spearman_sum = 0;
+  int spearman_n = 0, below = 0, exploited = 0, expert_ok = 0, plan_ok = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  ProgressBar bar("probe " + o.task + " " + std::string(MethodName(o.method)), o.pairs, o.progress);
+  for (int i = 0; i < o.pairs; ++i) {
+    const StartGoal& sg = sgs[i];
+    ProbePair p;
+    p.start_row = sg.start_row;
+    p.goal_row = sg.goal_row;
+    task->Reset(DeriveKey({o.seed, static_cast<uint64_t>(i), 0x7E5E7}));
+    const TaskState goal = data.SimState(sg.goal_row);
+    PRISM_RETURN_IF_ERROR(encode_state(goal, &z_goal).WithContext("goal row " + std::to_string(sg.goal_row)));
+
+    // Cost ranking along the expert's own frames start..goal.
+    std::vector<double> emb, truth;
+    for (int64_t row = sg.start_row; row <= sg.goal_row; ++row) {
+      PRISM_RETURN_IF_ERROR(encode_state(data.SimState(row), &z).WithContext("row " + std::to_string(row)));
+      const double cost = (z - z_goal).squaredNorm();
+      if (row == sg.start_row) {
+        p.cost_start = cost;
+        for (int h = 0; h < hist; ++h) history.segment(static_cast<Eigen::Index>(h) * d, d) = z;  // padded as at an episode's start
+      }
+      emb.push_back(cost);
+      truth.push_back(task->Distance(goal));
+      pooled_score.push_back(-cost);  // a lower cost should mean success
+      pooled_success.push_back(task->IsSuccess(goal));
+    }
+    if (auto rho = SpearmanCorrelation(emb, truth)) {
+      p.spearman = *rho;
+      spearman_sum += *rho;
+      ++spearman_n;
+    }
+
+    // The expert's 25 actions: their model cost, then executed open loop.
+    for (int t = 0; t < steps; ++t) expert.col(t) = data.actions().row(sg.start_row + t).transpose();
+    Eigen::VectorXf normalised = Eigen::Map<const Eigen::VectorXf>(expert.data(), expert.size());
+    scaler->Transform(normalised.data(), steps);
+    wm.Rollout(history, normalised, &roll, &final_z);
+    p.cost_expert = (final_z.col(0) - z_goal).squaredNorm();
+    PRISM_RETURN_IF_ERROR(task->SetState(data.SimState(sg.start_row)));
+    p.expert_success = ExecuteOpenLoop(*task, expert, goal, &p.expert_distance);
+
+    // One plan call, executed open loop.
+    PlanCallStats ps;
+    PRISM_RETURN_IF_ERROR(planner->Plan(history, z_goal, DeriveKey({o.seed, static_cast<uint64_t>(i)}), &plan, &ps));
+    wm.Rollout(history, plan, &roll, &final_z);  // the returned mean's cost (best_cost may be another candidate's)
+    p.cost_plan = (final_z.col(0) - z_goal).squaredNorm();
+    Eigen::MatrixXf raw = Eigen::Map<const Eigen::MatrixXf>(plan.data(), a, steps);
+    scaler->Inverse(raw.data(), steps);
+    PRISM_RETURN_IF_ERROR(task->SetState(data.SimState(sg.start_row)));
+    p.plan_success = ExecuteOpenLoop(*task, raw, goal, &p.plan_distance);
+
+    below += p.cost_plan < p.cost_expert;
+    exploited += p.cost_plan < p.cost_expert && !p.plan_success && p.expert_success;
+    expert_ok += p.expert_success;
+    plan_ok += p.plan_success;
+    if (p.cost_start > 0) ratios.push_back(p.cost_expert / p.cost_start);
+    r.pairs.push_back(p);
+    bar.Update(i + 1, "plan success " + std::to_string(plan_ok) + "/" + std::to_string(i + 1));
+  }
+  bar.Finish();
+  const double n = o.pairs;
+  r.spearman_mean = spearman_n ? spearman_sum / spearman_n : 0;
+  r.frames = static_cast<int>(pooled_score.size());
+  for (bool s : pooled_success) r.success_frames += s;
+  r.success_auc = RocAuc(pooled_score, pooled_success).value_or(0.5);
+  r.expert_cost_ratio_median = Median(ratios);
+  r.plan_below_expert = below / n;
+  r.exploited = exploited / n;
+  r.expert_success_rate = expert_ok / n;
+  r.plan_success_rate = plan_ok / n;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace prism

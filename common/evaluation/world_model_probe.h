@@ -1,0 +1,70 @@
+// WorldModelProbe: is a world model good enough to plan with, and when it is not,
+// is the fault in the cost (the embedding), the predictor, or the search?
+//
+// For the evaluation protocol's start/goal pairs (protocol.h: the goal is the
+// frame 25 env steps after the start in the same expert episode) it measures
+//   * cost ranking: over the expert frames start..goal, the Spearman correlation
+//     between the embedding distance ||h(frame) - z_g||^2 and the task's true
+//     Distance to the goal (1 = the cost orders states as the task does), and the
+//     pooled ROC AUC of the embedding distance for "this frame passes the success
+//     test" (1 = every success frame costs less than every other frame);
+//   * the predictor: the cost of the expert's own 25 actions rolled through f
+//     (its open-loop prediction error, since the goal is where they lead), as a
+//     ratio of the start's cost ||z_0 - z_g||^2;
+//   * the search: one plan call of the planner (by default CEM, K = 300, the
+//     LeWM setting), its best model cost against the expert's, and the plan's
+//     25 actions executed open loop in the simulator (success, Distance).
+// "Exploited" pairs are those where the plan's model cost is below the expert's
+// but the plan fails while the expert's actions succeed: the model, not the
+// search, is wrong there. One plan call per pair (the evaluation makes two).
+#pragma once
+
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "common/dataset/episode_dataset.h"
+#include "common/evaluation/evaluation.h"
+#include "common/evaluation/protocol.h"
+#include "common/planning/method.h"
+#include "common/planning/planner_config.h"
+
+namespace prism {
+
+struct ProbeOptions {
+  std::string task;
+  Method method = Method::kCem;  // the planner whose plan is probed
+  PlannerConfig planner;         // defaults: K = 300 (set by the caller), J = 30, H = 5
+  EvalProtocol protocol;
+  uint64_t seed = 0;  // picks the pairs (the same as prism eval's seed) and the planner's noise
+  int pairs = 50;
+  bool progress = false;
+};
+
+struct ProbePair {
+  int64_t start_row = 0, goal_row = 0;
+  double spearman = 0;       // embedding vs true distance over the frames start..goal (0 if undefined)
+  double cost_start = 0;     // ||h(start) - z_g||^2
+  double cost_expert = 0;    // ||f(expert actions) - z_g||^2
+  double cost_plan = 0;      // the planner's best model cost
+  bool expert_success = false, plan_success = false;  // open loop, 25 steps, success latched
+  double expert_distance = 0, plan_distance = 0;      // Task::Distance after the 25 steps
+  nlohmann::json ToJson() const;
+};
+
+struct ProbeResult {
+  std::vector<ProbePair> pairs;
+  double spearman_mean = 0;            // mean over pairs with a defined correlation
+  double success_auc = 0;              // pooled over all frames; 0.5 = chance
+  int success_frames = 0, frames = 0;  // frames that pass the success test / all frames scored
+  double expert_cost_ratio_median = 0; // median of cost_expert / cost_start
+  double plan_below_expert = 0;        // fraction of pairs with cost_plan < cost_expert
+  double expert_success_rate = 0, plan_success_rate = 0;
+  double exploited = 0;                // fraction: plan cheaper than the expert, plan fails, expert succeeds
+  double seconds = 0;
+  nlohmann::json ToJson() const;
+};
+
+StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& options, const EpisodeDataset& data, const ModelBundle& models);
+
+}  // namespace prism

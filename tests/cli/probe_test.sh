@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# prism probe on the shipped PushT models and a small evaluation set made here: valid JSON, every measure in its
+# range, and the expert's own actions replayed from the stored simulator state reach the goal (the protocol's
+# start/goal pairs are exact).
+set -euo pipefail
+prism="$1"
+root="$2"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+$prism collect --task pusht --episodes 12 --seed 1000 --out "$tmp/eval.h5" --quiet --json > /dev/null
+out=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 6 --K 16 \
+  --planner '{"iterations": 2}' --quiet --json)
+echo "$out" | python3 -c '
+import json, sys
+p = json.load(sys.stdin)
+assert len(p["pairs"]) == 6, len(p["pairs"])
+assert p["expert_success_rate"] == 1.0, p["expert_success_rate"]
+assert all(x["expert_distance"] < 1e-6 for x in p["pairs"]), [x["expert_distance"] for x in p["pairs"]]
+assert -1 <= p["spearman_mean"] <= 1 and 0 <= p["success_auc"] <= 1
+assert p["frames"] == 6 * 26 and 0 < p["success_frames"] < p["frames"]
+for k in ["plan_below_expert", "plan_success_rate", "exploited"]:
+    assert 0 <= p[k] <= 1, k
+assert all(x["cost_start"] >= 0 and x["cost_expert"] >= 0 and x["cost_plan"] >= 0 for x in p["pairs"])
+'
+# Bad input names the problem.
+if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --method oracle_mppi 2>&1); then
+  echo "oracle_mppi accepted"; exit 1
+fi
+echo "$err" | grep -q "no world model" || { echo "unhelpful error: $err"; exit 1; }
+echo ok
