@@ -10,11 +10,12 @@ namespace {
 
 struct TrainWmArgs {
   train::WorldModelTrainOptions o;
-  std::string task, config_json;
+  std::string task, config_json, select = "pred_rollout";
   bool json = false, quiet = false;
 };
 
 int RunTrainWm(TrainWmArgs a) {
+  a.o.select_by_total = a.select == "total";
   auto base = WorldModelConfig::ForTask(a.task);
   if (!base.ok()) { std::cerr << "prism train-wm: " << base.status().message() << "\n"; return 2; }
   nlohmann::json cj = base->ToJson();
@@ -69,6 +70,9 @@ void RegisterTrain(CLI::App& app) {
   wm->add_option("--sigreg-lambda", w->o.sigreg_lambda, "SIGReg weight lambda");
   wm->add_option("--rollout-weight", w->o.rollout_weight, "weight of the open-loop rollout loss (0: teacher forcing only)");
   wm->add_option("--warmup", w->o.warmup_steps, "linear warm-up steps");
+  wm->add_option("--select", w->select, "checkpoint rule: pred_rollout (validation prediction + rollout error) or total "
+                                        "(the whole validation objective, SIGReg included)")
+      ->check(CLI::IsMember({"pred_rollout", "total"}));
   wm->add_option("--seed", w->o.seed, "training seed");
   wm->add_option("--threads", w->o.threads, "torch threads (bit-reproducible at 1)")->check(CLI::Range(1, 256));
   wm->add_option("--max-minutes", w->o.max_minutes, "wall-time limit; the best checkpoint so far is kept");

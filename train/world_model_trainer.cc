@@ -193,8 +193,8 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
       vr /= chunks;
       torch::manual_seed(o.seed + 1000 + static_cast<uint64_t>(epoch));  // training draws stay seeded after val
     }
-    // Checkpoints are chosen by the validation prediction + rollout error. The eval-mode SIGReg term (BatchNorm
-    // running statistics) swings 11-137 between epochs and would dominate; it is logged, not selected on.
+    // Checkpoints are chosen by the validation prediction + rollout error unless select_by_total: the eval-mode
+    // SIGReg term (BatchNorm running statistics) swings 11-137 between epochs and would dominate.
     const double vt = vp + o.sigreg_lambda * vs + o.rollout_weight * vr, tp = sum_pred / std::max(1L, count), ts = sum_sig / std::max(1L, count);
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     const double tr_roll = sum_roll / std::max(1L, count);
@@ -209,7 +209,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
     if (o.progress)
       std::fprintf(stderr, "epoch %d: train pred %.4f sigreg %.3f rollout %.4f | val %.4f (pred %.4f, sigreg %.3f, rollout %.4f)\n",
                    epoch + 1, tp, ts, tr_roll, vt, vp, vs, vr);
-    const double select = vp + o.rollout_weight * vr;
+    const double select = o.select_by_total ? vt : vp + o.rollout_weight * vr;
     if (select < best) {
       best = select;
       best_epoch = epoch + 1;
@@ -230,6 +230,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
                              {"val_sigreg", vs},
                              {"val_total", vt},
                              {"val_select", select},
+                             {"select_rule", o.select_by_total ? "total" : "pred_rollout"},
                              {"train_pred", tp},
                              {"wall_seconds", secs},
                              {"git_commit", PRISM_GIT_COMMIT}};
@@ -250,6 +251,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
   int64_t params = 0;
   for (const auto& p : wm->parameters()) params += p.numel();
   return nlohmann::json{{"out", o.out},           {"best_epoch", best_epoch}, {"best_val_select", best},
+                        {"select_rule", o.select_by_total ? "total" : "pred_rollout"},
                         {"epochs", epochs},       {"wall_seconds", secs},     {"params", params},
                         {"train_windows", n_train}, {"val_windows", w.val.size()}, {"stopped_by_time_limit", out_of_time},
                         {"config", c.ToJson()}};

@@ -28,6 +28,9 @@ struct WorldModelTrainOptions {
   // Weight of an open-loop rollout loss over the window (0 = the plain LeWM recipe). The
   // planner scores 5-step open-loop rollouts, which teacher forcing alone never trains.
   double rollout_weight = 1.0;
+  // Checkpoint rule: false = lowest validation prediction + rollout error; true = the whole validation
+  // objective, SIGReg included (how the shipped models were chosen; the eval-mode SIGReg term is noisy).
+  bool select_by_total = false;
   int sigreg_directions = 1024;
   int warmup_steps = 200;
   double grad_clip = 1.0;

@@ -48,7 +48,9 @@ TEST(Collect, NoisyEpisodesAreASeededShare) {
   EXPECT_LT(noisy, 250);
   // A larger fraction keeps every episode a smaller one made noisy (the same uniform draw).
   for (int e = 0; e < 400; ++e)
-    if (IsNoisyEpisode(3, e, 0.2)) EXPECT_TRUE(IsNoisyEpisode(3, e, 0.6));
+    if (IsNoisyEpisode(3, e, 0.2)) {
+      EXPECT_TRUE(IsNoisyEpisode(3, e, 0.6));
+    }
   CollectOptions o;
   o.task = "pusht";
   o.out = TempPath("prism_noisy_bad.h5");
