@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
+#include "cli/planner_flags.h"
 #include "common/perf/plan_bench.h"
 
 namespace prism::cli {
@@ -37,10 +38,9 @@ int RunBenchPlan(const BenchOptions& o) {
   b.calls = o.calls;
   b.warmup = o.warmup;
   b.measure_peak = !o.no_peak;
-  if (!o.planner_json.empty()) {
-    nlohmann::json j = nlohmann::json::parse(o.planner_json, nullptr, false);
-    if (j.is_discarded()) { std::cerr << "prism bench plan: --planner is not valid JSON\n"; return 2; }
-    if (Status s = b.planner.ApplyJson(j); !s.ok()) { std::cerr << "prism bench plan: " << s.message() << "\n"; return 2; }
+  if (Status s = ApplyPlannerFlag(o.planner_json, &b.planner); !s.ok()) {
+    std::cerr << "prism bench plan: " << s.message() << "\n";
+    return 2;
   }
   if (!o.wm_json.empty()) {
     b.wm_overrides = nlohmann::json::parse(o.wm_json, nullptr, false);

@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "cli/commands.h"
+#include "cli/planner_flags.h"
 #include "common/evaluation/world_model_probe.h"
 
 namespace prism::cli {
@@ -22,14 +23,7 @@ int Fail(const std::string& msg, int code = 2) {
 int RunProbe(const ProbeArgs& a) {
   ProbeOptions o;
   o.task = a.task;
-  auto m = ParseMethod(a.method);
-  if (!m.ok()) return Fail(m.status().message());
-  o.method = *m;
-  if (!a.planner_json.empty()) {
-    auto j = nlohmann::json::parse(a.planner_json, nullptr, false);
-    if (j.is_discarded()) return Fail("--planner is not valid JSON");
-    if (Status st = o.planner.ApplyJson(j); !st.ok()) return Fail(st.message());
-  }
+  if (Status st = ParseMethodAndPlanner(a.method, a.planner_json, &o.method, &o.planner); !st.ok()) return Fail(st.message());
   o.planner.samples = a.k;
   o.seed = a.seed;
   o.pairs = a.pairs;

@@ -1,0 +1,20 @@
+#include "cli/planner_flags.h"
+
+#include <nlohmann/json.hpp>
+
+namespace prism::cli {
+
+Status ApplyPlannerFlag(const std::string& text, PlannerConfig* config) {
+  if (text.empty()) return Status::Ok();
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded()) return InvalidArgument("--planner is not valid JSON");
+  return config->ApplyJson(j);
+}
+
+Status ParseMethodAndPlanner(const std::string& method_name, const std::string& planner_json, Method* method,
+                             PlannerConfig* config) {
+  PRISM_ASSIGN_OR_RETURN(*method, ParseMethod(method_name));
+  return ApplyPlannerFlag(planner_json, config);
+}
+
+}  // namespace prism::cli

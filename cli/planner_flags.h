@@ -1,0 +1,19 @@
+// The --method and --planner flags that prism eval, prism probe and prism bench plan share.
+#pragma once
+
+#include <string>
+
+#include "common/planning/method.h"
+#include "common/planning/planner_config.h"
+#include "common/util/status.h"
+
+namespace prism::cli {
+
+// Applies the JSON object in `text` (empty: no overrides) to *config; the error names the flag and the problem.
+Status ApplyPlannerFlag(const std::string& text, PlannerConfig* config);
+
+// Parses --method into *method and applies --planner to *config.
+Status ParseMethodAndPlanner(const std::string& method_name, const std::string& planner_json, Method* method,
+                             PlannerConfig* config);
+
+}  // namespace prism::cli
