@@ -8,6 +8,7 @@
 
 #include "common/dataset/episode_dataset.h"
 #include "common/nn/world_model.h"
+#include "common/util/file_io.h"
 #include "common/util/progress.h"
 #include "common/util/thread_pool.h"
 #include "train/line_plot.h"
@@ -109,12 +110,7 @@ StatusOr<nlohmann::json> TrainPrior(const PriorTrainOptions& o) {
   const int64_t n_train = tz.size(0);
   const long steps_per_epoch = (n_train + o.batch - 1) / o.batch, total = steps_per_epoch * o.epochs;
   const std::string stem = (std::filesystem::path(o.out).parent_path() / std::filesystem::path(o.out).stem()).string();
-  {
-    std::error_code ec;
-    const auto dir = std::filesystem::path(o.out).parent_path();
-    if (!dir.empty()) std::filesystem::create_directories(dir, ec);
-    if (ec) return FailedPrecondition("cannot create the output folder '" + dir.string() + "': " + ec.message());
-  }
+  PRISM_RETURN_IF_ERROR(MakeParents(o.out));
   std::ofstream csv(stem + ".csv");
   if (!csv) return FailedPrecondition("cannot write '" + stem + ".csv'");
   csv << "epoch,step,train_nll,val_nll,val_mse_mu,lr,seconds\n";

@@ -8,6 +8,7 @@
 
 #include "common/dataset/episode_dataset.h"
 #include "common/planning/action_scaler.h"
+#include "common/util/file_io.h"
 #include "common/util/progress.h"
 #include "train/line_plot.h"
 #include "train/schedule.h"
@@ -126,12 +127,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
   sro.directions = o.sigreg_directions;
 
   const std::string stem = (std::filesystem::path(o.out).parent_path() / std::filesystem::path(o.out).stem()).string();
-  {
-    std::error_code ec;
-    const auto dir = std::filesystem::path(o.out).parent_path();
-    if (!dir.empty()) std::filesystem::create_directories(dir, ec);
-    if (ec) return FailedPrecondition("cannot create the output folder '" + dir.string() + "': " + ec.message());
-  }
+  PRISM_RETURN_IF_ERROR(MakeParents(o.out));
   std::ofstream csv(stem + ".csv");
   if (!csv) return FailedPrecondition("cannot write '" + stem + ".csv'");
   csv << "epoch,step,train_pred,train_sigreg,train_rollout,val_pred,val_sigreg,val_rollout,val_total,lr,seconds\n";

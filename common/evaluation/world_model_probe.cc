@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "common/policy/latent_planner.h"
+#include "common/policy/latent_policy.h"
 #include "common/stats/stats.h"
 #include "common/util/progress.h"
 #include "common/util/random.h"
@@ -64,9 +65,8 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   if (steps != o.protocol.goal_offset)
     return InvalidArgument("probe: the plan covers " + std::to_string(steps) + " env steps but the goal is " +
                            std::to_string(o.protocol.goal_offset) + " steps ahead; the expert comparison needs them equal");
-  std::optional<ActionScaler> scaler;
-  if (models.prior) scaler = models.prior->scaler();
-  else if (wm.scaler()) scaler = *wm.scaler();
+  const PriorHead* prior = MethodUsesPrior(o.method) ? models.prior.get() : nullptr;
+  const std::optional<ActionScaler> scaler = PlannerActionScaler(wm, prior);
   if (!scaler) return InvalidArgument("probe: the world-model file has no 'scaler' metadata and no prior was given");
 
   PRISM_ASSIGN_OR_RETURN(std::vector<StartGoal> sgs, ChooseStartGoals(data, o.protocol, o.seed, o.pairs));
@@ -74,8 +74,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   if (task->action_dim() != c.action_dim)
     return InvalidArgument("world model has action_dim " + std::to_string(c.action_dim) + ", task '" + o.task + "' has " +
                            std::to_string(task->action_dim()));
-  PRISM_ASSIGN_OR_RETURN(auto planner, LatentPlanner::Create(o.method, o.planner, &wm,
-                                                             MethodUsesPrior(o.method) ? models.prior.get() : nullptr));
+  PRISM_ASSIGN_OR_RETURN(auto planner, LatentPlanner::Create(o.method, o.planner, &wm, prior));
   const int a = c.action_dim, d = c.embed_dim, hist = c.history;
   EncoderWorkspace enc;
   RolloutWorkspace roll;

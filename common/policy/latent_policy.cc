@@ -4,15 +4,18 @@
 
 namespace prism {
 
+std::optional<ActionScaler> PlannerActionScaler(const WorldModel& model, const PriorHead* prior) {
+  if (prior != nullptr) return prior->scaler();
+  return model.scaler();
+}
+
 LatentPolicy::LatentPolicy(std::unique_ptr<LatentPlanner> planner, const WorldModel* model, ActionScaler scaler)
     : planner_(std::move(planner)), model_(model), scaler_(std::move(scaler)) {}
 
 StatusOr<std::unique_ptr<LatentPolicy>> LatentPolicy::Create(Method method, const PlannerConfig& config,
                                                              const WorldModel* model, const PriorHead* prior) {
   PRISM_ASSIGN_OR_RETURN(auto planner, LatentPlanner::Create(method, config, model, prior));
-  std::optional<ActionScaler> scaler;
-  if (prior != nullptr) scaler = prior->scaler();
-  else if (model->scaler()) scaler = *model->scaler();
+  const std::optional<ActionScaler> scaler = PlannerActionScaler(*model, prior);
   if (!scaler)
     return InvalidArgument("method '" + std::string(MethodName(method)) +
                            "' needs the action scaler: the world-model file has no 'scaler' metadata and no prior was given");

@@ -7,6 +7,7 @@
 
 #include <deque>
 #include <memory>
+#include <optional>
 
 #include "common/nn/prior_head.h"
 #include "common/nn/world_model.h"
@@ -14,6 +15,9 @@
 #include "common/policy/policy.h"
 
 namespace prism {
+
+// The action scaler a plan is normalised with: the prior file's when there is a prior, else the world model's.
+std::optional<ActionScaler> PlannerActionScaler(const WorldModel& model, const PriorHead* prior);
 
 class LatentPolicy final : public Policy {
  public:

@@ -7,13 +7,13 @@
 
 namespace prism {
 
-namespace {
-void MakeParents(const std::string& path) {
+Status MakeParents(const std::string& path) {
   std::error_code ec;
   const auto parent = std::filesystem::path(path).parent_path();
   if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+  if (ec) return FailedPrecondition("cannot create the folder '" + parent.string() + "': " + ec.message());
+  return Status::Ok();
 }
-}  // namespace
 
 StatusOr<nlohmann::json> ReadJsonFile(const std::string& path) {
   std::ifstream in(path);
@@ -26,7 +26,7 @@ StatusOr<nlohmann::json> ReadJsonFile(const std::string& path) {
 }
 
 Status WriteFileAtomic(const std::string& path, const std::string& text) {
-  MakeParents(path);
+  PRISM_RETURN_IF_ERROR(MakeParents(path));
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp);
@@ -40,7 +40,7 @@ Status WriteFileAtomic(const std::string& path, const std::string& text) {
 }
 
 Status AppendToFile(const std::string& path, const std::string& text) {
-  MakeParents(path);
+  PRISM_RETURN_IF_ERROR(MakeParents(path));
   std::ofstream out(path, std::ios::app);
   out << text;
   return out ? Status::Ok() : FailedPrecondition("cannot append to '" + path + "'");

@@ -1,4 +1,4 @@
-// Small file helpers shared by the command-line tools: read a JSON document, write a file so that a
+// Small file helpers shared by the command-line tools and trainers: read a JSON document, write a file so that a
 // crash never leaves a half-written one under the final name (write <path>.tmp, then rename), append
 // one line, read a token file. Errors name the path.
 #pragma once
@@ -12,6 +12,8 @@
 namespace prism {
 
 StatusOr<nlohmann::json> ReadJsonFile(const std::string& path);
+// Creates the missing parent folders of `path`.
+Status MakeParents(const std::string& path);
 // Creates missing parent directories.
 Status WriteFileAtomic(const std::string& path, const std::string& text);
 Status AppendToFile(const std::string& path, const std::string& text);
