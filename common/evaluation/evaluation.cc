@@ -91,7 +91,7 @@ StatusOr<std::unique_ptr<Policy>> MakePolicy(Method method, const PlannerConfig&
     return InvalidArgument("world model has action_dim " + std::to_string(models.world_model->config().action_dim) +
                            ", task '" + std::string(task.name()) + "' has " + std::to_string(task.action_dim()));
   PRISM_ASSIGN_OR_RETURN(auto p, LatentPolicy::Create(method, config, models.world_model.get(),
-                                                      MethodUsesPrior(method) ? models.prior.get() : nullptr));
+                                                      MethodUsesPrior(method) ? models.prior.get() : nullptr, &task));
   return std::unique_ptr<Policy>(std::move(p));
 }
 

@@ -46,6 +46,9 @@ class Planner {
   // Runs the configured iterations from `init`. All randomness is drawn from
   // `key` (see random.h): the result is a pure function of (init, key, cost).
   virtual void Plan(const DiagonalGaussian& init, uint64_t key, CostFunction& cost, PlanResult* out) = 0;
+  // Clamps every sampled candidate into [low, high] (H*B*A values each, normalised
+  // space) from the next Plan() on; empty vectors remove the box.
+  virtual void SetBounds(Eigen::VectorXf low, Eigen::VectorXf high) = 0;
 };
 
 }  // namespace prism

@@ -9,7 +9,10 @@ namespace {
 template <typename T>
 Status ReadField(const nlohmann::json& j, const std::string& key, T* out) {
   const auto& v = j.at(key);
-  if constexpr (std::is_integral_v<T>) {
+  if constexpr (std::is_same_v<T, bool>) {
+    if (!v.is_boolean()) return InvalidArgument("planner." + key + " must be true or false, got " + v.dump());
+    *out = v.get<bool>();
+  } else if constexpr (std::is_integral_v<T>) {
     if (!v.is_number_integer()) return InvalidArgument("planner." + key + " must be an integer, got " + v.dump());
     *out = v.get<T>();
   } else {
@@ -54,10 +57,11 @@ Status PlannerConfig::ApplyJson(const nlohmann::json& j) {
     else if (key == "sigma_floor") s = ReadField(j, key, &c.sigma_floor);
     else if (key == "prior_scale") s = ReadField(j, key, &c.prior_scale);
     else if (key == "receding_horizon") s = ReadField(j, key, &c.receding_horizon);
+    else if (key == "clip_actions") s = ReadField(j, key, &c.clip_actions);
     else
       return InvalidArgument("unknown planner field '" + key +
                              "' (known: iterations, horizon, action_block, samples, temperature, topk, "
-                             "sigma_pi, sigma_floor, prior_scale, receding_horizon)");
+                             "sigma_pi, sigma_floor, prior_scale, receding_horizon, clip_actions)");
     PRISM_RETURN_IF_ERROR(s);
   }
   PRISM_RETURN_IF_ERROR(c.Validate());
@@ -69,7 +73,7 @@ nlohmann::json PlannerConfig::ToJson() const {
   return {{"iterations", iterations},   {"horizon", horizon},         {"action_block", action_block},
           {"samples", samples},         {"temperature", temperature}, {"topk", topk},
           {"sigma_pi", sigma_pi},       {"sigma_floor", sigma_floor}, {"prior_scale", prior_scale},
-          {"receding_horizon", receding_horizon}};
+          {"receding_horizon", receding_horizon}, {"clip_actions", clip_actions}};
 }
 
 }  // namespace prism

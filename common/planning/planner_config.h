@@ -23,6 +23,10 @@ struct PlannerConfig {
   float sigma_floor = 0.05f;  // lower clamp of the fused std and of CEM's refit std
   float prior_scale = 1.0f;   // s: the prior's std is multiplied by s before fusion
   int receding_horizon = 0;   // blocks executed per plan call before replanning; 0 = all H
+  // Clamp every sampled candidate to the task's action box (mapped into normalised
+  // space), so the world model never scores an action the simulator would clip.
+  // Off by default: the reference stack samples unbounded (see docs/MODELS.md).
+  bool clip_actions = false;
 
   // Blocks executed per plan call (receding_horizon, or horizon when 0).
   int ExecutedBlocks() const { return receding_horizon == 0 ? horizon : receding_horizon; }

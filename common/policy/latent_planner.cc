@@ -53,6 +53,18 @@ StatusOr<std::unique_ptr<LatentPlanner>> LatentPlanner::Create(Method method, co
   return std::unique_ptr<LatentPlanner>(new LatentPlanner(method, config, model, prior));
 }
 
+Status LatentPlanner::SetActionBox(const Eigen::VectorXf& low, const Eigen::VectorXf& high) {
+  const int a = model_->config().action_dim;
+  if (low.size() != a || high.size() != a)
+    return InvalidArgument("action box needs " + std::to_string(a) + " values per bound, got " +
+                           std::to_string(low.size()) + " and " + std::to_string(high.size()));
+  if (!(low.array() < high.array()).all()) return InvalidArgument("action box: every low bound must be below its high bound");
+  if (!config_.clip_actions || !planner_) return Status::Ok();
+  const Eigen::Index steps = plan_size_ / a;
+  planner_->SetBounds(low.replicate(steps, 1), high.replicate(steps, 1));
+  return Status::Ok();
+}
+
 Status LatentPlanner::Plan(const Eigen::Ref<const Eigen::VectorXf>& history,
                            const Eigen::Ref<const Eigen::VectorXf>& goal, uint64_t key, Eigen::VectorXf* plan,
                            PlanCallStats* stats) {

@@ -37,6 +37,11 @@ class LatentPlanner {
   Status Plan(const Eigen::Ref<const Eigen::VectorXf>& history, const Eigen::Ref<const Eigen::VectorXf>& goal,
               uint64_t key, Eigen::VectorXf* plan, PlanCallStats* stats = nullptr);
 
+  // The task's action box in normalised space (A values each, low < high). With
+  // config.clip_actions every candidate is clamped into it (tiled over H*B);
+  // without, it is ignored. Fails on sizes that do not match the world model.
+  Status SetActionBox(const Eigen::VectorXf& low, const Eigen::VectorXf& high);
+
   const PlannerConfig& config() const { return config_; }
   Method method() const { return method_; }
 

@@ -9,16 +9,29 @@ std::optional<ActionScaler> PlannerActionScaler(const WorldModel& model, const P
   return model.scaler();
 }
 
+void NormalisedActionBox(const Task& task, const ActionScaler& scaler, Eigen::VectorXf* low, Eigen::VectorXf* high) {
+  *low = task.action_low();
+  *high = task.action_high();
+  scaler.Transform(low->data(), 1);
+  scaler.Transform(high->data(), 1);  // the scale is positive, so the order holds
+}
+
 LatentPolicy::LatentPolicy(std::unique_ptr<LatentPlanner> planner, const WorldModel* model, ActionScaler scaler)
     : planner_(std::move(planner)), model_(model), scaler_(std::move(scaler)) {}
 
 StatusOr<std::unique_ptr<LatentPolicy>> LatentPolicy::Create(Method method, const PlannerConfig& config,
-                                                             const WorldModel* model, const PriorHead* prior) {
+                                                             const WorldModel* model, const PriorHead* prior,
+                                                             const Task* task) {
   PRISM_ASSIGN_OR_RETURN(auto planner, LatentPlanner::Create(method, config, model, prior));
   const std::optional<ActionScaler> scaler = PlannerActionScaler(*model, prior);
   if (!scaler)
     return InvalidArgument("method '" + std::string(MethodName(method)) +
                            "' needs the action scaler: the world-model file has no 'scaler' metadata and no prior was given");
+  if (task != nullptr) {
+    Eigen::VectorXf low, high;
+    NormalisedActionBox(*task, *scaler, &low, &high);
+    PRISM_RETURN_IF_ERROR(planner->SetActionBox(low, high));
+  }
   return std::unique_ptr<LatentPolicy>(new LatentPolicy(std::move(planner), model, *scaler));
 }
 

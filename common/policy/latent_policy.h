@@ -19,11 +19,17 @@ namespace prism {
 // The action scaler a plan is normalised with: the prior file's when there is a prior, else the world model's.
 std::optional<ActionScaler> PlannerActionScaler(const WorldModel& model, const PriorHead* prior);
 
+// The task's raw action bounds mapped through the scaler into normalised space
+// (A values each); with planner.clip_actions the planner samples inside them.
+void NormalisedActionBox(const Task& task, const ActionScaler& scaler, Eigen::VectorXf* low, Eigen::VectorXf* high);
+
 class LatentPolicy final : public Policy {
  public:
   // The scaler comes from the prior file when there is one, else from the world-model file.
+  // `task` gives the action box for config.clip_actions (null: no box).
   static StatusOr<std::unique_ptr<LatentPolicy>> Create(Method method, const PlannerConfig& config,
-                                                        const WorldModel* model, const PriorHead* prior);
+                                                        const WorldModel* model, const PriorHead* prior,
+                                                        const Task* task = nullptr);
 
   int image_size() const override { return model_->config().image_size; }
   int observe_every() const override { return model_->config().action_block; }

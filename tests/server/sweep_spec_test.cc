@@ -5,6 +5,7 @@
 #include <set>
 
 #include "common/planning/method.h"
+#include "common/planning/planner_config.h"
 #include "server/sweep_spec.h"
 
 namespace prism::server {
@@ -32,6 +33,13 @@ TEST(SweepSpec, SchemaEnumsMatchTheCode) {
   std::vector<std::string> all;
   for (Method m : AllMethods()) all.emplace_back(MethodName(m));
   EXPECT_EQ(methods, all);
+  // Every PlannerConfig field but K (samples) and s (prior_scale), which come from the grid.
+  std::set<std::string> schema_planner, code_planner;
+  for (const auto& k : schema["properties"]["planner"]["propertyNames"]["enum"]) schema_planner.insert(k.get<std::string>());
+  const json defaults = PlannerConfig().ToJson();
+  for (const auto& [k, _] : defaults.items())
+    if (k != "samples" && k != "prior_scale") code_planner.insert(k);
+  EXPECT_EQ(schema_planner, code_planner);
 }
 
 TEST(SweepSpec, ExpandsAndSkipsMeaninglessAxes) {

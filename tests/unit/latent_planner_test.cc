@@ -113,5 +113,29 @@ TEST(LatentPlanner, WrongInputSizesAreErrors) {
   EXPECT_FALSE(p->Plan(Eigen::VectorXf::Zero(16), Eigen::VectorXf::Zero(7), 1, &plan).ok());
 }
 
+TEST(LatentPlanner, ActionBoxAppliesOnlyWithClipActions) {
+  Models m = Make();
+  Eigen::VectorXf hist = Eigen::VectorXf::LinSpaced(16, -1, 1), goal(8), plan, free_plan;
+  FillUniform(3, goal.data(), 8);
+  const Eigen::VectorXf low = Eigen::VectorXf::Constant(2, -0.1f), high = Eigen::VectorXf::Constant(2, 0.2f);
+  PlannerConfig c = Small();
+  c.sigma_pi = 2.0f;  // wide enough that unbounded samples leave the box
+  auto unclipped = std::move(LatentPlanner::Create(Method::kMppi, c, &m.wm, nullptr).value());
+  ASSERT_TRUE(unclipped->SetActionBox(low, high).ok());  // accepted, but ignored without clip_actions
+  ASSERT_TRUE(unclipped->Plan(hist, goal, 5, &free_plan).ok());
+  EXPECT_TRUE((free_plan.array() > 0.2f).any() || (free_plan.array() < -0.1f).any());
+  c.clip_actions = true;
+  auto clipped = std::move(LatentPlanner::Create(Method::kMppi, c, &m.wm, nullptr).value());
+  ASSERT_TRUE(clipped->SetActionBox(low, high).ok());
+  ASSERT_TRUE(clipped->Plan(hist, goal, 5, &plan).ok());
+  EXPECT_GE(plan.minCoeff(), -0.1f);
+  EXPECT_LE(plan.maxCoeff(), 0.2f);
+  // Wrong sizes and empty boxes are errors that say so.
+  Status s = clipped->SetActionBox(Eigen::VectorXf::Zero(3), Eigen::VectorXf::Ones(3));
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("2 values"), std::string::npos) << s.message();
+  EXPECT_FALSE(clipped->SetActionBox(high, low).ok());
+}
+
 }  // namespace
 }  // namespace prism

@@ -26,9 +26,10 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 namespace prism {
 namespace {
 
-long AllocationsPerPlanCall(Method method, int iterations, const char* task) {
+long AllocationsPerPlanCall(Method method, int iterations, const char* task, bool clip) {
   PlannerConfig c;
   c.iterations = iterations;
+  c.clip_actions = clip;
   WorldModelConfig wc = *WorldModelConfig::ForTask(task);
   WorldModel wm = *WorldModel::Random(wc, 1);
   PriorHeadConfig pc;
@@ -36,6 +37,8 @@ long AllocationsPerPlanCall(Method method, int iterations, const char* task) {
   pc.action_dim = wc.action_dim;
   PriorHead prior = *PriorHead::Random(pc, 2);
   auto planner = std::move(LatentPlanner::Create(method, c, &wm, &prior).value());
+  EXPECT_TRUE(planner->SetActionBox(Eigen::VectorXf::Constant(wc.action_dim, -1.5f),
+                                    Eigen::VectorXf::Constant(wc.action_dim, 1.5f)).ok());
   Eigen::VectorXf hist = Eigen::VectorXf::LinSpaced(wc.history * wc.embed_dim, -1, 1);
   Eigen::VectorXf goal = Eigen::VectorXf::Ones(wc.embed_dim), plan;
   EXPECT_TRUE(planner->Plan(hist, goal, 1, &plan).ok());  // warm-up sizes the buffers
@@ -47,10 +50,12 @@ long AllocationsPerPlanCall(Method method, int iterations, const char* task) {
 TEST(PlanAllocation, NoAllocationPerIteration) {
   for (const char* task : {"pusht", "cube"}) {
     for (Method m : {Method::kMppi, Method::kPrismMppi, Method::kPrismCem, Method::kCem}) {
-      const long one = AllocationsPerPlanCall(m, 1, task);
-      const long thirty = AllocationsPerPlanCall(m, 30, task);
-      EXPECT_EQ(one, thirty) << task << " " << MethodName(m) << ": allocations grow with iterations";
-      EXPECT_LT(thirty, 40) << task << " " << MethodName(m);
+      for (bool clip : {false, true}) {
+        const long one = AllocationsPerPlanCall(m, 1, task, clip);
+        const long thirty = AllocationsPerPlanCall(m, 30, task, clip);
+        EXPECT_EQ(one, thirty) << task << " " << MethodName(m) << " clip " << clip << ": allocations grow with iterations";
+        EXPECT_LT(thirty, 40) << task << " " << MethodName(m) << " clip " << clip;
+      }
     }
   }
 }

@@ -25,7 +25,11 @@ TEST(PlannerConfig, PaperDefaults) {
 
 TEST(PlannerConfig, JsonOverridesApplyAndRoundTrip) {
   PlannerConfig c;
-  ASSERT_TRUE(c.ApplyJson(nlohmann::json::parse(R"({"samples": 32, "prior_scale": 1e4, "receding_horizon": 1})")).ok());
+  EXPECT_FALSE(c.clip_actions);
+  ASSERT_TRUE(c.ApplyJson(nlohmann::json::parse(
+                              R"({"samples": 32, "prior_scale": 1e4, "receding_horizon": 1, "clip_actions": true})"))
+                  .ok());
+  EXPECT_TRUE(c.clip_actions);
   EXPECT_EQ(c.samples, 32);
   EXPECT_FLOAT_EQ(c.prior_scale, 1e4f);
   EXPECT_EQ(c.ExecutedBlocks(), 1);
@@ -48,6 +52,9 @@ TEST(PlannerConfig, BadOverridesAreRejectedAndLeaveConfigUnchanged) {
   EXPECT_FALSE(c.ApplyJson(nlohmann::json::parse(R"({"temperature": 0})")).ok());
   EXPECT_FALSE(c.ApplyJson(nlohmann::json::parse(R"({"receding_horizon": 6})")).ok());
   EXPECT_FALSE(c.ApplyJson(nlohmann::json::parse(R"([1, 2])")).ok());
+  s = c.ApplyJson(nlohmann::json::parse(R"({"clip_actions": 1})"));
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("true or false"), std::string::npos) << s.message();
   // A valid field next to an invalid one must not be applied either.
   EXPECT_FALSE(c.ApplyJson(nlohmann::json::parse(R"({"iterations": 3, "topk": -1})")).ok());
   EXPECT_EQ(c.ToJson(), before);

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <numeric>
 #include <vector>
 
@@ -227,6 +228,40 @@ TEST(Planners, SamplesFollowTheRequestedGaussian) {
   EXPECT_NEAR(std[2], 0.25f, 0.01f);
   EXPECT_NEAR(mean[0], 0.0f, 0.04f);
   EXPECT_NEAR(std[0], 1.0f, 0.03f);
+}
+
+TEST(Planners, BoundsClampEveryCandidateAndTheirMean) {
+  // The target lies outside the box in coordinates 0 and 2; with the box the planners
+  // must stop at the wall (where the box-constrained optimum is), never beyond it.
+  PlannerConfig c = SmallConfig(128, 20);
+  c.sigma_pi = 0.5f;
+  const Eigen::VectorXf low = Eigen::VectorXf::Constant(8, -0.4f), high = Eigen::VectorXf::Constant(8, 0.45f);
+  for (int which = 0; which < 2; ++which) {
+    QuadraticCost cost(Target(), Eigen::VectorXf::Constant(8, 10.0f));
+    cost.record = true;
+    std::unique_ptr<Planner> p;
+    if (which == 0) p = std::make_unique<MppiPlanner>(c);
+    else p = std::make_unique<CemPlanner>(c);
+    p->SetBounds(low, high);
+    DiagonalGaussian init = Default(8, c.sigma_pi);
+    init.mean[1] = -2.0f;  // an initial mean outside the box is clamped as candidate 0
+    PlanResult r;
+    p->Plan(init, 3, cost, &r);
+    for (const Eigen::MatrixXf& cands : cost.seen) {
+      EXPECT_GE(cands.minCoeff(), -0.4f);
+      EXPECT_LE(cands.maxCoeff(), 0.45f);
+    }
+    EXPECT_FLOAT_EQ(cost.seen[0](1, 0), -0.4f);
+    EXPECT_NEAR(r.plan[0], 0.45f, 0.05f) << which;   // target 0.5, wall 0.45
+    EXPECT_NEAR(r.plan[2], 0.45f, 0.05f) << which;   // target 0.8
+    EXPECT_NEAR(r.plan[4], -0.4f, 0.05f) << which;   // target -0.6
+    EXPECT_NEAR(r.plan[1], -0.3f, 0.08f) << which;   // inside: the unconstrained answer
+    // Empty bounds remove the box: the unconstrained optimum is reachable again.
+    p->SetBounds(Eigen::VectorXf(), Eigen::VectorXf());
+    cost.seen.clear();
+    p->Plan(Default(8, c.sigma_pi), 3, cost, &r);
+    EXPECT_GT(cost.seen.back().maxCoeff(), 0.45f);
+  }
 }
 
 }  // namespace

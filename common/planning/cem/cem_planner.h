@@ -19,6 +19,9 @@ class CemPlanner final : public Planner {
  public:
   explicit CemPlanner(const PlannerConfig& config) : config_(config) {}
   void Plan(const DiagonalGaussian& init, uint64_t key, CostFunction& cost, PlanResult* out) override;
+  void SetBounds(Eigen::VectorXf low, Eigen::VectorXf high) override {
+    sampler_.SetBounds(std::move(low), std::move(high));
+  }
 
  private:
   PlannerConfig config_;
