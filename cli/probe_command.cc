@@ -60,6 +60,9 @@ int RunProbe(const ProbeArgs& a) {
               o.planner.samples, 100 * r->plan_below_expert);
   std::printf("  open loop      expert actions succeed %.0f%%, the plan succeeds %.0f%%; exploited (plan cheaper, fails, expert succeeds) %.0f%%\n",
               100 * r->expert_success_rate, 100 * r->plan_success_rate, 100 * r->exploited);
+  std::printf("  reality        the frame the plan really reaches: cost / start cost, median %.3f (the model promised the plan's cost);\n"
+              "                 the plan ends farther from the goal than it started in %.0f%% of pairs\n",
+              r->plan_reached_cost_ratio_median, 100 * r->plan_farther_than_start);
   std::printf("  %.1f s\n", r->seconds);
   return 0;
 }

@@ -28,7 +28,8 @@ nlohmann::json ProbePair::ToJson() const {
   return {{"start_row", start_row},           {"goal_row", goal_row},         {"spearman", spearman},
           {"cost_start", cost_start},         {"cost_expert", cost_expert},   {"cost_plan", cost_plan},
           {"expert_success", expert_success}, {"plan_success", plan_success}, {"expert_distance", expert_distance},
-          {"plan_distance", plan_distance}};
+          {"plan_distance", plan_distance}, {"start_distance", start_distance},
+          {"cost_plan_reached", cost_plan_reached}};
 }
 
 nlohmann::json ProbeResult::ToJson() const {
@@ -43,6 +44,8 @@ nlohmann::json ProbeResult::ToJson() const {
           {"expert_success_rate", expert_success_rate},
           {"plan_success_rate", plan_success_rate},
           {"exploited", exploited},
+          {"plan_reached_cost_ratio_median", plan_reached_cost_ratio_median},
+          {"plan_farther_than_start", plan_farther_than_start},
           {"seconds", seconds},
           {"pairs", p}};
 }
@@ -93,10 +96,10 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   };
 
   ProbeResult r;
-  std::vector<double> pooled_score, ratios;
+  std::vector<double> pooled_score, ratios, reached_ratios;
   std::vector<bool> pooled_success;
   double spearman_sum = 0;
-  int spearman_n = 0, below = 0, exploited = 0, expert_ok = 0, plan_ok = 0;
+  int spearman_n = 0, below = 0, exploited = 0, expert_ok = 0, plan_ok = 0, farther = 0;
   const auto t0 = std::chrono::steady_clock::now();
   ProgressBar bar("probe " + o.task + " " + std::string(MethodName(o.method)), o.pairs, o.progress);
   for (int i = 0; i < o.pairs; ++i) {
@@ -145,13 +148,21 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     Eigen::MatrixXf raw = Eigen::Map<const Eigen::MatrixXf>(plan.data(), a, steps);
     scaler->Inverse(raw.data(), steps);
     PRISM_RETURN_IF_ERROR(task->SetState(data.SimState(sg.start_row)));
+    p.start_distance = task->Distance(goal);
     p.plan_success = ExecuteOpenLoop(*task, raw, goal, &p.plan_distance);
+    PRISM_RETURN_IF_ERROR(task->Render(c.image_size, &img));
+    PRISM_RETURN_IF_ERROR(wm.Encode(img, &enc, &z));
+    p.cost_plan_reached = (z - z_goal).squaredNorm();
 
     below += p.cost_plan < p.cost_expert;
     exploited += p.cost_plan < p.cost_expert && !p.plan_success && p.expert_success;
     expert_ok += p.expert_success;
     plan_ok += p.plan_success;
-    if (p.cost_start > 0) ratios.push_back(p.cost_expert / p.cost_start);
+    farther += p.plan_distance > p.start_distance;
+    if (p.cost_start > 0) {
+      ratios.push_back(p.cost_expert / p.cost_start);
+      reached_ratios.push_back(p.cost_plan_reached / p.cost_start);
+    }
     r.pairs.push_back(p);
     bar.Update(i + 1, "plan success " + std::to_string(plan_ok) + "/" + std::to_string(i + 1));
   }
@@ -164,6 +175,8 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   r.expert_cost_ratio_median = Median(ratios);
   r.plan_below_expert = below / n;
   r.exploited = exploited / n;
+  r.plan_reached_cost_ratio_median = Median(reached_ratios);
+  r.plan_farther_than_start = farther / n;
   r.expert_success_rate = expert_ok / n;
   r.plan_success_rate = plan_ok / n;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -13,7 +13,9 @@
 //     ratio of the start's cost ||z_0 - z_g||^2;
 //   * the search: one plan call of the planner (by default CEM, K = 300, the
 //     LeWM setting), its best model cost against the expert's, and the plan's
-//     25 actions executed open loop in the simulator (success, Distance).
+//     25 actions executed open loop in the simulator (success, Distance), and the
+//     cost of the frame it really reaches, ||h(reached) - z_g||^2: far above the
+//     model's cost_plan means the predictor promised a state the plan never reaches.
 // "Exploited" pairs are those where the plan's model cost is below the expert's
 // but the plan fails while the expert's actions succeed: the model, not the
 // search, is wrong there. One plan call per pair (the evaluation makes two).
@@ -46,9 +48,11 @@ struct ProbePair {
   double spearman = 0;       // embedding vs true distance over the frames start..goal (0 if undefined)
   double cost_start = 0;     // ||h(start) - z_g||^2
   double cost_expert = 0;    // ||f(expert actions) - z_g||^2
-  double cost_plan = 0;      // the planner's best model cost
+  double cost_plan = 0;      // the model cost of the returned plan (its predicted final embedding)
+  double cost_plan_reached = 0;  // ||h(frame the plan really reaches) - z_g||^2
   bool expert_success = false, plan_success = false;  // open loop, 25 steps, success latched
   double expert_distance = 0, plan_distance = 0;      // Task::Distance after the 25 steps
+  double start_distance = 0;                          // Task::Distance at the start
   nlohmann::json ToJson() const;
 };
 
@@ -61,6 +65,8 @@ struct ProbeResult {
   double plan_below_expert = 0;        // fraction of pairs with cost_plan < cost_expert
   double expert_success_rate = 0, plan_success_rate = 0;
   double exploited = 0;                // fraction: plan cheaper than the expert, plan fails, expert succeeds
+  double plan_reached_cost_ratio_median = 0;  // median of cost_plan_reached / cost_start (cf. the expert's ratio)
+  double plan_farther_than_start = 0;  // fraction of pairs where the plan ends farther from the goal than it started
   double seconds = 0;
   nlohmann::json ToJson() const;
 };

@@ -18,9 +18,15 @@ assert p["expert_success_rate"] == 1.0, p["expert_success_rate"]
 assert all(x["expert_distance"] < 1e-6 for x in p["pairs"]), [x["expert_distance"] for x in p["pairs"]]
 assert -1 <= p["spearman_mean"] <= 1 and 0 <= p["success_auc"] <= 1
 assert p["frames"] == 6 * 26 and 0 < p["success_frames"] < p["frames"]
-for k in ["plan_below_expert", "plan_success_rate", "exploited"]:
+for k in ["plan_below_expert", "plan_success_rate", "exploited", "plan_farther_than_start"]:
     assert 0 <= p[k] <= 1, k
-assert all(x["cost_start"] >= 0 and x["cost_expert"] >= 0 and x["cost_plan"] >= 0 for x in p["pairs"])
+assert all(x["cost_start"] >= 0 and x["cost_expert"] >= 0 and x["cost_plan"] >= 0 and x["cost_plan_reached"] >= 0
+           for x in p["pairs"])
+# Start and goal are 25 expert steps apart, so the start is never at the goal; the summary agrees with the pairs.
+assert all(x["start_distance"] > 0 for x in p["pairs"]), [x["start_distance"] for x in p["pairs"]]
+farther = sum(x["plan_distance"] > x["start_distance"] for x in p["pairs"]) / 6
+assert abs(p["plan_farther_than_start"] - farther) < 1e-9, (p["plan_farther_than_start"], farther)
+assert p["plan_reached_cost_ratio_median"] >= 0
 '
 # Bad input names the problem.
 if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --method oracle_mppi 2>&1); then
