@@ -52,6 +52,24 @@ int RunTrainPrior(TrainPriorArgs a) {
   return 0;
 }
 
+struct RecalibrateArgs {
+  train::RecalibrateOptions o;
+  bool json = false;
+};
+
+int RunRecalibrate(const RecalibrateArgs& a) {
+  auto r = train::RecalibrateWorldModel(a.o);
+  if (!r.ok()) { std::cerr << "prism recalibrate-wm: " << r.status().ToString() << "\n"; return 1; }
+  if (a.json) std::cout << r->dump(2) << "\n";
+  else
+    std::printf("world model -> %s: val pred %.4f -> %.4f, rollout %.4f -> %.4f, SIGReg %.2f -> %.2f (%d batches, %.0f s)\n",
+                a.o.out.c_str(), (*r)["before"]["val_pred"].get<double>(), (*r)["after"]["val_pred"].get<double>(),
+                (*r)["before"]["val_rollout"].get<double>(), (*r)["after"]["val_rollout"].get<double>(),
+                (*r)["before"]["val_sigreg"].get<double>(), (*r)["after"]["val_sigreg"].get<double>(), a.o.batches,
+                (*r)["seconds"].get<double>());
+  return 0;
+}
+
 }  // namespace
 
 void RegisterTrain(CLI::App& app) {
@@ -96,6 +114,17 @@ void RegisterTrain(CLI::App& app) {
   pr->add_flag("--json", p->json, "print a JSON summary");
   pr->add_flag("--quiet", p->quiet, "no progress output");
   pr->callback([p] { SetExitCode(RunTrainPrior(*p)); });
+
+  auto r = std::make_shared<RecalibrateArgs>();
+  CLI::App* rc = app.add_subcommand("recalibrate-wm", "Re-estimate a world model's BatchNorm statistics on its training set");
+  rc->add_option("--wm", r->o.wm, "input wm.safetensors")->required();
+  rc->add_option("--data", r->o.data, "the training set it was trained on (.h5)")->required();
+  rc->add_option("--out", r->o.out, "output wm.safetensors (may be the input)")->required();
+  rc->add_option("--batches", r->o.batches, "training batches averaged")->check(CLI::Range(1, 100000));
+  rc->add_option("--batch", r->o.batch, "windows per batch")->check(CLI::Range(2, 100000));
+  rc->add_option("--threads", r->o.threads, "torch threads")->check(CLI::Range(1, 256));
+  rc->add_flag("--json", r->json, "print a JSON summary");
+  rc->callback([r] { SetExitCode(RunRecalibrate(*r)); });
 }
 
 }  // namespace prism::cli

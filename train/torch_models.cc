@@ -126,4 +126,40 @@ Status ExportSafetensors(const torch::nn::Module& module, const std::string& pat
   return WriteSafetensors(path, tensors, metadata);
 }
 
+Status ImportSafetensors(torch::nn::Module& module, const SafetensorsFile& file) {
+  torch::NoGradGuard ng;
+  auto copy = [&](const std::string& name, torch::Tensor& t) -> Status {
+    std::vector<int64_t> shape(t.sizes().begin(), t.sizes().end());
+    torch::Tensor host = torch::empty(t.sizes(), torch::kFloat32);
+    PRISM_RETURN_IF_ERROR(file.ReadF32(name, shape, host.data_ptr<float>()));
+    t.copy_(host);
+    return Status::Ok();
+  };
+  for (auto& p : module.named_parameters(true)) PRISM_RETURN_IF_ERROR(copy(p.key(), p.value()));
+  for (auto& b : module.named_buffers(true)) {
+    if (b.key().find("num_batches_tracked") != std::string::npos) continue;
+    PRISM_RETURN_IF_ERROR(copy(b.key(), b.value()));
+  }
+  return Status::Ok();
+}
+
+void RecalibrateBatchNorm(torch::nn::Module& module, int batches, const std::function<void(int)>& forward) {
+  std::vector<std::pair<torch::nn::BatchNormImplBase<1, torch::nn::BatchNorm1dImpl>*, c10::optional<double>>> bn1;
+  std::vector<std::pair<torch::nn::BatchNormImplBase<2, torch::nn::BatchNorm2dImpl>*, c10::optional<double>>> bn2;
+  for (const auto& m : module.modules(true)) {
+    if (auto* b = m->as<torch::nn::BatchNorm1d>()) bn1.push_back({b, b->options.momentum()});
+    if (auto* b = m->as<torch::nn::BatchNorm2d>()) bn2.push_back({b, b->options.momentum()});
+  }
+  for (auto& [b, _] : bn1) { b->reset_running_stats(); b->options.momentum(c10::nullopt); }
+  for (auto& [b, _] : bn2) { b->reset_running_stats(); b->options.momentum(c10::nullopt); }
+  module.train();
+  {
+    torch::NoGradGuard ng;
+    for (int i = 0; i < batches; ++i) forward(i);
+  }
+  for (auto& [b, m] : bn1) b->options.momentum(m);
+  for (auto& [b, m] : bn2) b->options.momentum(m);
+  module.eval();
+}
+
 }  // namespace prism::train

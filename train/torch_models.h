@@ -6,10 +6,12 @@
 
 #include <torch/torch.h>
 
+#include <functional>
 #include <map>
 #include <string>
 
 #include "common/nn/prior_head.h"
+#include "common/nn/safetensors.h"
 #include "common/nn/world_model.h"
 
 namespace prism::train {
@@ -73,5 +75,17 @@ TORCH_MODULE(TorchPriorHead);
 // safetensors with the given metadata.
 Status ExportSafetensors(const torch::nn::Module& module, const std::string& path,
                          const std::map<std::string, std::string>& metadata);
+
+// The inverse of ExportSafetensors: copies every parameter and buffer of `module`
+// (except num_batches_tracked) from the file, by name; a missing tensor or a shape
+// that differs is an error naming it.
+Status ImportSafetensors(torch::nn::Module& module, const SafetensorsFile& file);
+
+// Re-estimates every BatchNorm layer's running mean and variance of `module` as the
+// plain average over the batches `forward` runs (momentum unset, stats reset first),
+// in training mode without gradients; leaves the module in eval mode. Afterwards the
+// eval-mode network normalises with statistics of its final weights rather than an
+// exponential average that lags behind them.
+void RecalibrateBatchNorm(torch::nn::Module& module, int batches, const std::function<void(int)>& forward);
 
 }  // namespace prism::train

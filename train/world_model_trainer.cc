@@ -82,6 +82,73 @@ Losses WindowLosses(TorchWorldModel& wm, const torch::Tensor& pixels, const torc
   return l;
 }
 
+struct TrainingTensors {
+  torch::Tensor actions;  // (frames, A), normalised with the scaler, NaN rows zeroed
+  torch::Tensor pixels;   // (frames, P, P, 3) uint8
+};
+
+StatusOr<TrainingTensors> LoadTrainingTensors(const EpisodeDataset& ds, const ActionScaler& scaler) {
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> act = ds.actions();
+  for (Eigen::Index r = 0; r < act.rows(); ++r) {
+    if (!act.row(r).allFinite()) { act.row(r).setZero(); continue; }
+    scaler.Transform(act.row(r).data(), 1);
+  }
+  TrainingTensors t;
+  t.actions = torch::from_blob(act.data(), {act.rows(), act.cols()}, torch::kFloat32).clone();
+  t.pixels = torch::empty({ds.frames(), ds.image_size(), ds.image_size(), 3}, torch::kUInt8);
+  PRISM_RETURN_IF_ERROR(ds.ReadPixels(0, ds.frames(), t.pixels.data_ptr<uint8_t>()));
+  return t;
+}
+
+// The fixed validation subset: the split's validation windows, shuffled by the seed, at most `limit`.
+torch::Tensor ValidationRows(const Windows& w, uint64_t seed, int limit) {
+  std::vector<int64_t> val_subset = w.val;
+  std::mt19937_64 rng(seed ^ 0xBA1ull);
+  std::shuffle(val_subset.begin(), val_subset.end(), rng);
+  if (static_cast<int>(val_subset.size()) > limit) val_subset.resize(limit);
+  return torch::tensor(val_subset, torch::kLong);
+}
+
+struct ValLosses {
+  double pred = 0, sigreg = 0, rollout = 0;
+};
+
+// Validation in eval mode (BatchNorm running stats) with fixed SIGReg directions (seeded by `seed`).
+ValLosses Validate(TorchWorldModel& wm, const TrainingTensors& t, const torch::Tensor& val_rows, int window,
+                   const SigRegOptions& sro, uint64_t seed) {
+  wm->eval();
+  torch::NoGradGuard ng;
+  torch::manual_seed(seed + 7777);
+  ValLosses v;
+  const int64_t nv = val_rows.size(0);
+  int chunks = 0;
+  for (int64_t b = 0; b < nv; b += 256, ++chunks) {
+    Losses l = WindowLosses(wm, t.pixels, t.actions, val_rows.narrow(0, b, std::min<int64_t>(256, nv - b)), window, sro, true);
+    v.pred += l.pred.item<double>();
+    v.sigreg += l.sigreg.item<double>();
+    v.rollout += l.rollout.item<double>();
+  }
+  v.pred /= chunks;
+  v.sigreg /= chunks;
+  v.rollout /= chunks;
+  return v;
+}
+
+// BatchNorm recalibration over `batches` batches of `batch` random training windows (all their frames, as in a
+// training step, so the batch statistics are those the network was trained with).
+void RecalibrateOnTrainingWindows(TorchWorldModel& wm, const TrainingTensors& t, const Windows& w, int window,
+                                  int batch, int batches, uint64_t seed) {
+  const WorldModelConfig& c = wm->config;
+  torch::manual_seed(seed + 4242);
+  torch::Tensor train_rows = torch::tensor(w.train, torch::kLong);
+  torch::Tensor offsets = torch::arange(window, torch::kLong) * c.action_block;
+  RecalibrateBatchNorm(*wm, batches, [&](int) {
+    torch::Tensor idx = torch::randint(static_cast<int64_t>(w.train.size()), {batch}, torch::kLong);
+    torch::Tensor rows = (train_rows.index_select(0, idx).view({-1, 1}) + offsets.view({1, -1})).flatten();
+    wm->Encode(TorchWorldModelImpl::Preprocess(t.pixels.index_select(0, rows)));
+  });
+}
+
 }  // namespace
 
 StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
@@ -101,14 +168,9 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
 
   // The action scaler: fitted on the training episodes' actions (NaN rows dropped).
   PRISM_ASSIGN_OR_RETURN(ActionScaler scaler, ActionScaler::Fit(ds->actions()));
-  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> act = ds->actions();
-  for (Eigen::Index r = 0; r < act.rows(); ++r) {
-    if (!act.row(r).allFinite()) { act.row(r).setZero(); continue; }
-    scaler.Transform(act.row(r).data(), 1);
-  }
-  torch::Tensor actions = torch::from_blob(act.data(), {act.rows(), act.cols()}, torch::kFloat32).clone();
-  torch::Tensor pixels = torch::empty({ds->frames(), ds->image_size(), ds->image_size(), 3}, torch::kUInt8);
-  PRISM_RETURN_IF_ERROR(ds->ReadPixels(0, ds->frames(), pixels.data_ptr<uint8_t>()));
+  PRISM_ASSIGN_OR_RETURN(TrainingTensors data, LoadTrainingTensors(*ds, scaler));
+  const torch::Tensor& actions = data.actions;
+  const torch::Tensor& pixels = data.pixels;
 
   TorchWorldModel wm(c);
   torch::optim::AdamW opt(wm->parameters(), torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
@@ -116,13 +178,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
   const long steps_per_epoch = o.steps_per_epoch > 0 ? o.steps_per_epoch : std::max<int64_t>(1, n_train / o.batch);
   const long total_steps = steps_per_epoch * o.epochs;
   torch::Tensor train_rows = torch::tensor(w.train, torch::kLong);
-  std::vector<int64_t> val_subset = w.val;
-  {
-    std::mt19937_64 rng(o.seed ^ 0xBA1ull);
-    std::shuffle(val_subset.begin(), val_subset.end(), rng);
-    if (static_cast<int>(val_subset.size()) > o.val_windows) val_subset.resize(o.val_windows);
-  }
-  torch::Tensor val_rows = torch::tensor(val_subset, torch::kLong);
+  torch::Tensor val_rows = ValidationRows(w, o.seed, o.val_windows);
   SigRegOptions sro;
   sro.directions = o.sigreg_directions;
 
@@ -170,25 +226,9 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
     }
     bar.Finish();
     // Validation on a fixed subset with fixed SIGReg directions, in eval mode (BatchNorm running stats).
-    wm->eval();
-    double vp = 0, vs = 0, vr = 0;
-    {
-      torch::NoGradGuard ng;
-      torch::manual_seed(o.seed + 7777);
-      const int64_t nv = val_rows.size(0);
-      int chunks = 0;
-      for (int64_t b = 0; b < nv; b += 256, ++chunks) {
-        Losses l = WindowLosses(wm, pixels, actions, val_rows.narrow(0, b, std::min<int64_t>(256, nv - b)), o.window, sro,
-                                true);
-        vp += l.pred.item<double>();
-        vs += l.sigreg.item<double>();
-        vr += l.rollout.item<double>();
-      }
-      vp /= chunks;
-      vs /= chunks;
-      vr /= chunks;
-      torch::manual_seed(o.seed + 1000 + static_cast<uint64_t>(epoch));  // training draws stay seeded after val
-    }
+    const ValLosses val = Validate(wm, data, val_rows, o.window, sro, o.seed);
+    const double vp = val.pred, vs = val.sigreg, vr = val.rollout;
+    torch::manual_seed(o.seed + 1000 + static_cast<uint64_t>(epoch));  // training draws stay seeded after val
     // Checkpoints are chosen by the validation prediction + rollout error unless select_by_total: the eval-mode
     // SIGReg term (BatchNorm running statistics) swings 11-137 between epochs and would dominate.
     const double vt = vp + o.sigreg_lambda * vs + o.rollout_weight * vr, tp = sum_pred / std::max(1L, count), ts = sum_sig / std::max(1L, count);
@@ -251,6 +291,59 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
                         {"epochs", epochs},       {"wall_seconds", secs},     {"params", params},
                         {"train_windows", n_train}, {"val_windows", w.val.size()}, {"stopped_by_time_limit", out_of_time},
                         {"config", c.ToJson()}};
+}
+
+StatusOr<nlohmann::json> RecalibrateWorldModel(const RecalibrateOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (o.batches < 1) return InvalidArgument("recalibrate-wm: --batches must be >= 1");
+  torch::set_num_threads(std::max(1, o.threads));
+  PRISM_ASSIGN_OR_RETURN(SafetensorsFile file, SafetensorsFile::Load(o.wm));
+  std::map<std::string, std::string> meta = file.metadata();
+  auto field = [&](const std::string& key) -> StatusOr<nlohmann::json> {
+    auto it = meta.find(key);
+    if (it == meta.end()) return InvalidArgument("recalibrate-wm: '" + o.wm + "' has no '" + key + "' metadata");
+    nlohmann::json j = nlohmann::json::parse(it->second, nullptr, false);
+    if (j.is_discarded()) return InvalidArgument("recalibrate-wm: '" + o.wm + "' metadata '" + key + "' is not JSON");
+    return j;
+  };
+  PRISM_ASSIGN_OR_RETURN(nlohmann::json cj, field("config"));
+  PRISM_ASSIGN_OR_RETURN(nlohmann::json sj, field("scaler"));
+  PRISM_ASSIGN_OR_RETURN(WorldModelConfig c, WorldModelConfig::FromJson(cj));
+  PRISM_ASSIGN_OR_RETURN(ActionScaler scaler, ActionScaler::FromJson(sj));
+  nlohmann::json prov = meta.count("provenance") ? nlohmann::json::parse(meta["provenance"], nullptr, false) : nlohmann::json();
+  if (!prov.is_object()) prov = nlohmann::json::object();
+  const uint64_t seed = prov.value("train_seed", uint64_t{0});
+
+  PRISM_ASSIGN_OR_RETURN(auto ds, EpisodeDataset::Open(o.data));
+  if (ds->image_size() != c.image_size || ds->action_dim() != c.action_dim)
+    return InvalidArgument("recalibrate-wm: dataset '" + o.data + "' (" + std::to_string(ds->image_size()) + " px, A=" +
+                           std::to_string(ds->action_dim()) + ") does not match the world model (" +
+                           std::to_string(c.image_size) + " px, A=" + std::to_string(c.action_dim) + ")");
+  Windows w = MakeWindows(*ds, o.window, c.action_block, o.val_fraction, seed);
+  if (w.train.empty() || w.val.empty()) return InvalidArgument("recalibrate-wm: dataset '" + o.data + "' is too small");
+  PRISM_ASSIGN_OR_RETURN(TrainingTensors data, LoadTrainingTensors(*ds, scaler));
+
+  torch::manual_seed(seed);
+  TorchWorldModel wm(c);
+  PRISM_RETURN_IF_ERROR(ImportSafetensors(*wm, file));
+  const torch::Tensor val_rows = ValidationRows(w, seed, o.val_windows);
+  SigRegOptions sro;
+  auto as_json = [](const ValLosses& v) {
+    return nlohmann::json{{"val_pred", v.pred}, {"val_sigreg", v.sigreg}, {"val_rollout", v.rollout}};
+  };
+  const ValLosses before = Validate(wm, data, val_rows, o.window, sro, seed);
+  RecalibrateOnTrainingWindows(wm, data, w, o.window, o.batch, o.batches, seed);
+  const ValLosses after = Validate(wm, data, val_rows, o.window, sro, seed);
+
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  nlohmann::json rec = {{"batches", o.batches}, {"batch", o.batch}, {"data", o.data}, {"before", as_json(before)},
+                        {"after", as_json(after)}, {"seconds", secs}, {"git_commit", PRISM_GIT_COMMIT}};
+  prov["bn_recalibration"] = rec;
+  meta["provenance"] = prov.dump();
+  PRISM_RETURN_IF_ERROR(MakeParents(o.out));
+  PRISM_RETURN_IF_ERROR(ExportSafetensors(*wm, o.out, meta));
+  rec["out"] = o.out;
+  return rec;
 }
 
 }  // namespace prism::train

@@ -45,4 +45,27 @@ struct WorldModelTrainOptions {
 // Returns a summary (losses per epoch, best epoch, wall time, parameter count).
 StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& options);
 
+// BatchNorm recalibration of a trained world model: the encoder's BatchNorm layers
+// normalise in eval mode (and in the Eigen engine, which folds them) with running
+// averages that trail the weights during training. This re-estimates them as the
+// plain average over `batches` training batches of the final weights, validates
+// before and after on the same episode split and subset as train-wm (seed from the
+// file's provenance), and writes the result with the input's metadata plus a
+// "bn_recalibration" entry in the provenance. Weights other than the BatchNorm
+// running statistics are unchanged.
+struct RecalibrateOptions {
+  std::string wm;    // input wm.safetensors
+  std::string data;  // its training set (.h5)
+  std::string out;   // output wm.safetensors (may equal wm)
+  int batches = 100;
+  int batch = 64;    // windows per batch (all their frames are encoded)
+  int window = 6;
+  int val_windows = 1024;
+  double val_fraction = 0.1;
+  int threads = 1;
+};
+
+// Returns {"before": {val_pred, val_sigreg, val_rollout}, "after": {...}, "batches", "seconds", "out"}.
+StatusOr<nlohmann::json> RecalibrateWorldModel(const RecalibrateOptions& options);
+
 }  // namespace prism::train
