@@ -26,6 +26,8 @@ struct PlannerConfig {
   // Clamp every sampled candidate to the task's action box (mapped into normalised
   // space), so the world model never scores an action the simulator would clip.
   // Off by default: the reference stack samples unbounded (see docs/MODELS.md).
+  // Takes effect where the caller knows the task (eval, probe, workers), not in
+  // `prism bench plan`, whose random models have no action scaler.
   bool clip_actions = false;
 
   // Blocks executed per plan call (receding_horizon, or horizon when 0).
