@@ -7,6 +7,7 @@
 #include <random>
 
 #include "common/dataset/episode_dataset.h"
+#include "common/nn/model_io.h"
 #include "common/planning/action_scaler.h"
 #include "common/util/file_io.h"
 #include "common/util/progress.h"
@@ -298,20 +299,13 @@ StatusOr<nlohmann::json> RecalibrateWorldModel(const RecalibrateOptions& o) {
   if (o.batches < 1) return InvalidArgument("recalibrate-wm: --batches must be >= 1");
   torch::set_num_threads(std::max(1, o.threads));
   PRISM_ASSIGN_OR_RETURN(SafetensorsFile file, SafetensorsFile::Load(o.wm));
-  std::map<std::string, std::string> meta = file.metadata();
-  auto field = [&](const std::string& key) -> StatusOr<nlohmann::json> {
-    auto it = meta.find(key);
-    if (it == meta.end()) return InvalidArgument("recalibrate-wm: '" + o.wm + "' has no '" + key + "' metadata");
-    nlohmann::json j = nlohmann::json::parse(it->second, nullptr, false);
-    if (j.is_discarded()) return InvalidArgument("recalibrate-wm: '" + o.wm + "' metadata '" + key + "' is not JSON");
-    return j;
-  };
-  PRISM_ASSIGN_OR_RETURN(nlohmann::json cj, field("config"));
-  PRISM_ASSIGN_OR_RETURN(nlohmann::json sj, field("scaler"));
+  PRISM_ASSIGN_OR_RETURN(nlohmann::json cj, MetadataJson(file, "config"));
+  PRISM_ASSIGN_OR_RETURN(nlohmann::json sj, MetadataJson(file, "scaler"));
   PRISM_ASSIGN_OR_RETURN(WorldModelConfig c, WorldModelConfig::FromJson(cj));
   PRISM_ASSIGN_OR_RETURN(ActionScaler scaler, ActionScaler::FromJson(sj));
-  nlohmann::json prov = meta.count("provenance") ? nlohmann::json::parse(meta["provenance"], nullptr, false) : nlohmann::json();
-  if (!prov.is_object()) prov = nlohmann::json::object();
+  StatusOr<nlohmann::json> prov_or = MetadataJson(file, "provenance");  // optional: older files lack it
+  nlohmann::json prov = prov_or.ok() && prov_or->is_object() ? *prov_or : nlohmann::json::object();
+  std::map<std::string, std::string> meta = file.metadata();
   const uint64_t seed = prov.value("train_seed", uint64_t{0});
 
   PRISM_ASSIGN_OR_RETURN(auto ds, EpisodeDataset::Open(o.data));
@@ -323,9 +317,8 @@ StatusOr<nlohmann::json> RecalibrateWorldModel(const RecalibrateOptions& o) {
   if (w.train.empty() || w.val.empty()) return InvalidArgument("recalibrate-wm: dataset '" + o.data + "' is too small");
   PRISM_ASSIGN_OR_RETURN(TrainingTensors data, LoadTrainingTensors(*ds, scaler));
 
-  torch::manual_seed(seed);
   TorchWorldModel wm(c);
-  PRISM_RETURN_IF_ERROR(ImportSafetensors(*wm, file));
+  PRISM_RETURN_IF_ERROR(ImportSafetensors(*wm, file));  // every weight and statistic, so the init draws do not matter
   const torch::Tensor val_rows = ValidationRows(w, seed, o.val_windows);
   SigRegOptions sro;
   auto as_json = [](const ValLosses& v) {

@@ -78,11 +78,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     return InvalidArgument("world model has action_dim " + std::to_string(c.action_dim) + ", task '" + o.task + "' has " +
                            std::to_string(task->action_dim()));
   PRISM_ASSIGN_OR_RETURN(auto planner, LatentPlanner::Create(o.method, o.planner, &wm, prior));
-  {
-    Eigen::VectorXf low, high;
-    NormalisedActionBox(*task, *scaler, &low, &high);
-    PRISM_RETURN_IF_ERROR(planner->SetActionBox(low, high));
-  }
+  PRISM_RETURN_IF_ERROR(ApplyTaskActionBox(*task, *scaler, planner.get()));
   const int a = c.action_dim, d = c.embed_dim, hist = c.history;
   EncoderWorkspace enc;
   RolloutWorkspace roll;

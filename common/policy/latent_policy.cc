@@ -9,11 +9,11 @@ std::optional<ActionScaler> PlannerActionScaler(const WorldModel& model, const P
   return model.scaler();
 }
 
-void NormalisedActionBox(const Task& task, const ActionScaler& scaler, Eigen::VectorXf* low, Eigen::VectorXf* high) {
-  *low = task.action_low();
-  *high = task.action_high();
-  scaler.Transform(low->data(), 1);
-  scaler.Transform(high->data(), 1);  // the scale is positive, so the order holds
+Status ApplyTaskActionBox(const Task& task, const ActionScaler& scaler, LatentPlanner* planner) {
+  Eigen::VectorXf low = task.action_low(), high = task.action_high();
+  scaler.Transform(low.data(), 1);
+  scaler.Transform(high.data(), 1);  // the scale is positive, so the order holds
+  return planner->SetActionBox(low, high);
 }
 
 LatentPolicy::LatentPolicy(std::unique_ptr<LatentPlanner> planner, const WorldModel* model, ActionScaler scaler)
@@ -27,11 +27,7 @@ StatusOr<std::unique_ptr<LatentPolicy>> LatentPolicy::Create(Method method, cons
   if (!scaler)
     return InvalidArgument("method '" + std::string(MethodName(method)) +
                            "' needs the action scaler: the world-model file has no 'scaler' metadata and no prior was given");
-  if (task != nullptr) {
-    Eigen::VectorXf low, high;
-    NormalisedActionBox(*task, *scaler, &low, &high);
-    PRISM_RETURN_IF_ERROR(planner->SetActionBox(low, high));
-  }
+  if (task != nullptr) PRISM_RETURN_IF_ERROR(ApplyTaskActionBox(*task, *scaler, planner.get()));
   return std::unique_ptr<LatentPolicy>(new LatentPolicy(std::move(planner), model, *scaler));
 }
 

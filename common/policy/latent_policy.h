@@ -19,9 +19,9 @@ namespace prism {
 // The action scaler a plan is normalised with: the prior file's when there is a prior, else the world model's.
 std::optional<ActionScaler> PlannerActionScaler(const WorldModel& model, const PriorHead* prior);
 
-// The task's raw action bounds mapped through the scaler into normalised space
-// (A values each); with planner.clip_actions the planner samples inside them.
-void NormalisedActionBox(const Task& task, const ActionScaler& scaler, Eigen::VectorXf* low, Eigen::VectorXf* high);
+// Gives the planner the task's raw action bounds mapped through the scaler into
+// normalised space; with planner.clip_actions it then samples inside them.
+Status ApplyTaskActionBox(const Task& task, const ActionScaler& scaler, LatentPlanner* planner);
 
 class LatentPolicy final : public Policy {
  public:
