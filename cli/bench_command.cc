@@ -28,8 +28,8 @@ int RunBenchPlan(const BenchOptions& o) {
   PlanBenchOptions b;
   auto method = ParseMethod(o.method);
   if (!method.ok()) { std::cerr << "prism bench plan: " << method.status().message() << "\n"; return 2; }
-  if (*method == Method::kOracleMppi) {
-    std::cerr << "prism bench plan: oracle_mppi plans over the simulator, not a world model; use a world-model method\n";
+  if (MethodIsOracle(*method)) {
+    std::cerr << "prism bench plan: " << MethodName(*method) << " plans over the simulator, not a world model; use a world-model method\n";
     return 2;
   }
   b.method = *method;

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cli/commands.h"
+#include "cli/planner_flags.h"
 #include "common/dataset/collect.h"
 
 namespace prism::cli {
@@ -16,6 +17,8 @@ struct CollectArgs {
   CollectOptions o;
   bool json = false;
   bool quiet = false;
+  std::string task_options = "{}";
+  std::string recipe;
 };
 
 int RunCollect(CollectArgs a) {
@@ -23,6 +26,18 @@ int RunCollect(CollectArgs a) {
   std::signal(SIGTERM, OnSignal);
   a.o.cancel = &g_cancel;
   a.o.progress = !a.quiet;
+  auto opts = ParseJsonArg("--task-options", a.task_options);
+  if (!opts.ok()) {
+    std::cerr << "prism collect: " << opts.status().ToString() << "\n";
+    return 2;
+  }
+  a.o.task_options = *opts;
+  if (!a.recipe.empty()) {
+    if (Status st = ApplyCollectRecipe(a.recipe, &a.o); !st.ok()) {
+      std::cerr << "prism collect: " << st.message() << "\n";
+      return 2;
+    }
+  }
   auto s = Collect(a.o);
   if (!s.ok()) {
     std::cerr << "prism collect: " << s.status().ToString() << "\n";
@@ -58,10 +73,27 @@ void RegisterCollect(CLI::App& app) {
       ->check(CLI::Range(1, 256));
   cmd->add_option("--max-steps", a->o.max_steps, "step limit per episode (default: pusht 300, cube 200)")->check(CLI::Range(1, 100000));
   cmd->add_option("--noise", a->o.action_noise, "expert action noise std (default: pusht 0.2, cube 0.1)")->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--noise-max", a->o.action_noise_max,
+                  "per-episode noise: each episode's std uniform in [--noise, --noise-max] (seeded)")->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--pace", a->o.pace, "expert speed factor in (0, 1]: episodes take about 1/pace as many steps")
+      ->check(CLI::Range(0.01, 1.0));
+  cmd->add_option("--detour-probability", a->o.detour_probability,
+                  "pusht: share of episodes that push the block to a random intermediate pose first")->check(CLI::Range(0.0, 1.0));
+  cmd->add_flag("--continue-after-goal", a->o.continue_after_goal,
+                "cube: after each placement draw a new target and carry on, so episodes run --max-steps");
   cmd->add_option("--noisy-fraction", a->o.noisy_fraction,
                   "share of episodes (seeded per episode) run with --noisy-noise instead: off-expert actions for the world model")
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--noisy-noise", a->o.noisy_action_noise, "action noise std of the noisy episodes")->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--task-options", a->task_options,
+                  "simulator options as JSON (pusht: {\"friction\": 0, \"clip_actions\": false} are the defaults; "
+                  "the -v1 sets used {\"friction\": 1, \"clip_actions\": true})");
+  CLI::Option* recipe = cmd->add_option("--recipe", a->recipe,
+                                         "a named recipe (v1: the sets before 2026-12-15; v2: the reference's scale and pace); "
+                                         "sets noise, pace, detours, step limit and task options (common/dataset/collect.h)");
+  for (const char* flag : {"--noise", "--noise-max", "--pace", "--detour-probability", "--continue-after-goal",
+                           "--max-steps", "--task-options"})
+    recipe->excludes(cmd->get_option(flag));
   cmd->add_flag("--json", a->json, "print a JSON summary on stdout");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
   cmd->callback([a] { SetExitCode(RunCollect(*a)); });

@@ -11,6 +11,8 @@ void RegisterBench(CLI::App& app);  // prism bench plan
 void RegisterCollect(CLI::App& app);  // prism collect
 void RegisterEval(CLI::App& app);     // prism eval
 void RegisterProbe(CLI::App& app);    // prism probe
+void RegisterPlannerData(CLI::App& app);  // prism planner-data
+void RegisterDataInfo(CLI::App& app);     // prism data-info
 void RegisterReproduce(CLI::App& app);  // prism reproduce
 void RegisterNightly(CLI::App& app);    // prism nightly
 void RegisterTrain(CLI::App& app);    // prism train-wm, prism train-prior (when built with training)

@@ -9,7 +9,7 @@ namespace prism::cli {
 namespace {
 
 struct EvalArgs {
-  std::string task, method = "prism_mppi", models, data, planner_json, protocol_json;
+  std::string task, method = "prism_mppi", models, data, planner_json, protocol_json, task_options_json;
   int k = 128, episodes = 50, first = 0, threads = 1;
   uint64_t seed = 0;
   double s = -1;
@@ -30,6 +30,9 @@ int RunEval(const EvalArgs& a) {
     if (j.is_discarded()) return Fail("--protocol is not valid JSON");
     if (Status st = o.protocol.ApplyJson(j); !st.ok()) return Fail(st.message());
   }
+  auto task_options = ParseJsonArg("--task-options", a.task_options_json);
+  if (!task_options.ok()) return Fail(task_options.status().message());
+  o.task_options = *task_options;
   o.planner.samples = a.k;
   if (a.s > 0) o.planner.prior_scale = static_cast<float>(a.s);
   o.seed = a.seed;
@@ -44,7 +47,7 @@ int RunEval(const EvalArgs& a) {
                     " --episodes 200 --seed 1000 --out " + data_path,
                 1);
   ModelBundle models;
-  if (o.method != Method::kOracleMppi) {
+  if (!MethodIsOracle(o.method)) {
     const std::string dir = a.models.empty() ? "models/" + a.task : a.models;
     auto b = ModelBundle::Load(dir, MethodUsesPrior(o.method));
     if (!b.ok()) return Fail(b.status().ToString(), 1);
@@ -62,6 +65,7 @@ int RunEval(const EvalArgs& a) {
   j["data"] = data_path;
   j["planner"] = o.planner.ToJson();
   j["protocol"] = o.protocol.ToJson();
+  if (auto t = MakeTask(o.task, o.task_options); t.ok()) j["task_options"] = (*t)->options();
   j["threads"] = o.threads;
   if (a.json) {
     std::cout << j.dump(2) << "\n";
@@ -79,7 +83,7 @@ void RegisterEval(CLI::App& app) {
   auto a = std::make_shared<EvalArgs>();
   CLI::App* cmd = app.add_subcommand("eval", "Run evaluation episodes of one method in-process and report success");
   cmd->add_option("--task", a->task, "pusht or cube")->required();
-  cmd->add_option("--method", a->method, "bc, mppi, mppi_warm, prism_mppi, prism_cem, cem, oracle_mppi");
+  cmd->add_option("--method", a->method, "bc, mppi, mppi_warm, prism_mppi, prism_cem, cem, oracle_mppi, oracle_cem");
   cmd->add_option("--K", a->k, "candidates per iteration")->check(CLI::Range(1, 1 << 20));
   cmd->add_option("--seed", a->seed, "evaluation seed: picks the start/goal pairs and the planner's noise");
   cmd->add_option("--episodes", a->episodes, "episodes of this seed")->check(CLI::Range(1, 100000));
@@ -89,6 +93,8 @@ void RegisterEval(CLI::App& app) {
   cmd->add_option("--s", a->s, "prior scale s (default 1)")->check(CLI::PositiveNumber);
   cmd->add_option("--planner", a->planner_json, "planner overrides as JSON, e.g. '{\"iterations\": 10}'");
   cmd->add_option("--protocol", a->protocol_json, "protocol overrides as JSON: goal_offset, budget");
+  cmd->add_option("--task-options", a->task_options_json,
+                  "simulator options as JSON (pusht: friction, clip_actions; default the reference's: 0, false)");
   cmd->add_option("--threads", a->threads, "episodes in parallel (results do not depend on it)")->check(CLI::Range(1, 256));
   cmd->add_flag("--json", a->json, "print JSON with per-episode records");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");

@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   prism::cli::RegisterCollect(app);
   prism::cli::RegisterEval(app);
   prism::cli::RegisterProbe(app);
+  prism::cli::RegisterPlannerData(app);
+  prism::cli::RegisterDataInfo(app);
   prism::cli::RegisterReproduce(app);
   prism::cli::RegisterNightly(app);
 #ifdef PRISM_WITH_TRAINING

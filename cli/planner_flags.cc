@@ -11,6 +11,14 @@ Status ApplyPlannerFlag(const std::string& text, PlannerConfig* config) {
   return config->ApplyJson(j);
 }
 
+StatusOr<nlohmann::json> ParseJsonArg(const std::string& flag, const std::string& text) {
+  if (text.empty()) return nlohmann::json::object();
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded()) return InvalidArgument(flag + " is not valid JSON: " + text);
+  if (!j.is_object()) return InvalidArgument(flag + " must be a JSON object, got " + text);
+  return j;
+}
+
 Status ParseMethodAndPlanner(const std::string& method_name, const std::string& planner_json, Method* method,
                              PlannerConfig* config) {
   PRISM_ASSIGN_OR_RETURN(*method, ParseMethod(method_name));

@@ -3,6 +3,8 @@
 
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "common/planning/method.h"
 #include "common/planning/planner_config.h"
 #include "common/util/status.h"
@@ -11,6 +13,9 @@ namespace prism::cli {
 
 // Applies the JSON object in `text` (empty: no overrides) to *config; the error names the flag and the problem.
 Status ApplyPlannerFlag(const std::string& text, PlannerConfig* config);
+
+// Parses a flag whose value is a JSON object (e.g. --task-options); the error names the flag.
+StatusOr<nlohmann::json> ParseJsonArg(const std::string& flag, const std::string& text);
 
 // Parses --method into *method and applies --planner to *config.
 Status ParseMethodAndPlanner(const std::string& method_name, const std::string& planner_json, Method* method,

@@ -9,7 +9,7 @@ namespace prism::cli {
 namespace {
 
 struct ProbeArgs {
-  std::string task, method = "cem", models, data, planner_json;
+  std::string task, method = "cem", models, data, planner_json, task_options_json;
   int k = 300, pairs = 50;
   uint64_t seed = 0;
   bool json = false, quiet = false;
@@ -24,6 +24,9 @@ int RunProbe(const ProbeArgs& a) {
   ProbeOptions o;
   o.task = a.task;
   if (Status st = ParseMethodAndPlanner(a.method, a.planner_json, &o.method, &o.planner); !st.ok()) return Fail(st.message());
+  auto task_options = ParseJsonArg("--task-options", a.task_options_json);
+  if (!task_options.ok()) return Fail(task_options.status().message());
+  o.task_options = *task_options;
   o.planner.samples = a.k;
   o.seed = a.seed;
   o.pairs = a.pairs;
@@ -81,6 +84,7 @@ void RegisterProbe(CLI::App& app) {
   cmd->add_option("--models", a->models, "directory with wm.safetensors (and prior.safetensors) (default models/<task>)");
   cmd->add_option("--data", a->data, "evaluation set (default data/<task>-eval.h5)");
   cmd->add_option("--planner", a->planner_json, "planner overrides as JSON, e.g. '{\"iterations\": 10}'");
+  cmd->add_option("--task-options", a->task_options_json, "simulator options as JSON (pusht: friction, clip_actions)");
   cmd->add_flag("--json", a->json, "print JSON with per-pair records");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
   cmd->callback([a] { SetExitCode(RunProbe(*a)); });

@@ -1,7 +1,9 @@
-// prism train-wm / prism train-prior (see train/world_model_trainer.h, train/prior_trainer.h).
+// prism train-wm / train-predictor / train-prior / recalibrate-wm (see train/world_model_trainer.h,
+// train/predictor_trainer.h, train/prior_trainer.h).
 #include <iostream>
 
 #include "cli/commands.h"
+#include "train/predictor_trainer.h"
 #include "train/prior_trainer.h"
 #include "train/world_model_trainer.h"
 
@@ -52,6 +54,28 @@ int RunTrainPrior(TrainPriorArgs a) {
   return 0;
 }
 
+struct TrainPredictorArgs {
+  train::PredictorTrainOptions o;
+  bool json = false, quiet = false;
+};
+
+int RunTrainPredictor(TrainPredictorArgs a) {
+  a.o.progress = !a.quiet;
+  auto r = train::TrainPredictor(a.o);
+  if (!r.ok()) { std::cerr << "prism train-predictor: " << r.status().ToString() << "\n"; return 1; }
+  if (a.json) {
+    std::cout << r->dump(2) << "\n";
+  } else {
+    const nlohmann::json& b = (*r)["best_val"];
+    std::printf("world model (stage 2) -> %s: %lld windows seen (%.0f windows/s), best at step %ld: val pred %.5f, rollout %.5f%s\n",
+                a.o.out.c_str(), static_cast<long long>((*r)["windows_seen"].get<int64_t>()),
+                (*r)["windows_per_second"].get<double>(), (*r)["best_step"].get<long>(),
+                b.is_object() ? b["val_pred"].get<double>() : NAN, b.is_object() ? b["val_rollout"].get<double>() : NAN,
+                (*r)["stopped_by_time_limit"].get<bool>() ? " (stopped by --max-minutes; --resume continues)" : "");
+  }
+  return 0;
+}
+
 struct RecalibrateArgs {
   train::RecalibrateOptions o;
   bool json = false;
@@ -94,11 +118,49 @@ void RegisterTrain(CLI::App& app) {
   wm->add_option("--seed", w->o.seed, "training seed");
   wm->add_option("--threads", w->o.threads, "torch threads (bit-reproducible at 1)")->check(CLI::Range(1, 256));
   wm->add_option("--max-minutes", w->o.max_minutes, "wall-time limit; the best checkpoint so far is kept");
+  wm->add_option("--max-frames-in-memory", w->o.max_frames_in_memory,
+                 "pixels in memory at once (0: all); larger sets train on a seeded subset of episodes per epoch")
+      ->check(CLI::Range(int64_t{0}, int64_t{1} << 40));
+  wm->add_option("--stop-after-epochs", w->o.stop_after_epochs, "stop after this many whole epochs in this run (--resume continues)")
+      ->check(CLI::Range(0, 1000000));
+  wm->add_flag("--resume", w->o.resume, "continue from <out stem>.ckpt/ after the last whole epoch (same options required)");
   wm->add_flag("--json", w->json, "print a JSON summary");
   wm->add_flag("--quiet", w->quiet, "no progress output");
   wm->callback([w] { SetExitCode(RunTrainWm(*w)); });
 
   auto p = std::make_shared<TrainPriorArgs>();
+  auto q = std::make_shared<TrainPredictorArgs>();
+  CLI::App* tp = app.add_subcommand(
+      "train-predictor", "Stage 2: train the predictor and action encoder on cached latents of a frozen encoder");
+  tp->add_option("--encoder", q->o.encoder, "stage-1 wm.safetensors: frozen encoder, action scaler, sizes")->required();
+  tp->add_option("--init", q->o.init, "wm.safetensors whose predictor + action encoder start training (default: --encoder's)");
+  tp->add_option("--data", q->o.data, "datasets (.h5), repeatable: the expert set, then planner sets")->required();
+  tp->add_option("--out", q->o.out, "output wm.safetensors (curves .csv/.png and the .ckpt/ checkpoint go next to it)")->required();
+  tp->add_option("--cache-dir", q->o.cache_dir, "latent caches (default: <out folder>/latents)");
+  tp->add_option("--windows", q->o.windows, "training windows seen in total")
+      ->check(CLI::Range(int64_t{1}, int64_t{1} << 40))
+      ->take_last();
+  tp->add_option("--batch", q->o.batch, "windows per step")->check(CLI::Range(1, 1 << 20));
+  tp->add_option("--horizon", q->o.horizon, "open-loop rollout blocks per window (the planner's H)")->check(CLI::Range(1, 64));
+  tp->add_option("--lr", q->o.lr, "AdamW learning rate")->check(CLI::PositiveNumber);
+  tp->add_option("--weight-decay", q->o.weight_decay, "AdamW weight decay");
+  tp->add_option("--warmup", q->o.warmup_steps, "linear warm-up steps");
+  tp->add_option("--rollout-weight", q->o.rollout_weight, "weight of the open-loop rollout loss");
+  tp->add_option("--pad-probability", q->o.pad_probability, "share of windows with a padded history (the planner's first call)")
+      ->check(CLI::Range(0.0, 1.0));
+  tp->add_option("--val-windows", q->o.val_windows, "validation windows per dataset")->check(CLI::Range(1, 1 << 24));
+  tp->add_option("--eval-every", q->o.eval_every, "steps between validation + checkpoint (0: 20 per run)");
+  tp->add_option("--split-seed", q->o.split_seed, "episode split seed (default: the encoder's training seed)");
+  tp->add_option("--seed", q->o.seed, "batch-draw seed");
+  tp->add_option("--threads", q->o.threads, "torch threads (bit-reproducible at 1)")->check(CLI::Range(1, 256));
+  tp->add_option("--max-minutes", q->o.max_minutes, "wall-time limit; checkpoints first, --resume continues");
+  tp->add_option("--stop-after-steps", q->o.stop_after_steps,
+                 "stop at the first evaluation after this many steps in this run (--resume continues)");
+  tp->add_flag("--resume", q->o.resume, "continue from <out stem>.ckpt/ (same options required)");
+  tp->add_flag("--json", q->json, "print a JSON summary");
+  tp->add_flag("--quiet", q->quiet, "no progress bar");
+  tp->callback([q] { SetExitCode(RunTrainPredictor(*q)); });
+
   CLI::App* pr = app.add_subcommand("train-prior", "Train the PRISM action-prior head on frozen world-model features");
   pr->add_option("--task", p->task, "pusht or cube")->required();
   pr->add_option("--data", p->o.data, "training set (.h5)")->required();

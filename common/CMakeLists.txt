@@ -29,7 +29,7 @@ target_compile_definitions(prism_common PUBLIC PRISM_GIT_COMMIT="${PRISM_GIT_COM
 
 # HDF5 episode datasets (read by evaluation and training, written by collection).
 find_package(HDF5 REQUIRED COMPONENTS C)
-add_library(prism_dataset STATIC dataset/episode_dataset.cc dataset/collect.cc)
+add_library(prism_dataset STATIC dataset/episode_dataset.cc dataset/collect.cc dataset/latent_cache.cc dataset/dataset_stats.cc)
 target_link_libraries(prism_dataset PUBLIC prism_tasks hdf5::hdf5)
 
 # Policies over tasks and the evaluation protocol (episode runner).
@@ -39,5 +39,6 @@ add_library(prism_evaluation STATIC
   evaluation/protocol.cc
   evaluation/evaluation.cc
   evaluation/world_model_probe.cc
+  evaluation/planner_data.cc
 )
 target_link_libraries(prism_evaluation PUBLIC prism_dataset prism_tasks prism_stats)

@@ -8,33 +8,9 @@
 #include <thread>
 #include <vector>
 
+#include "common/util/file_io.h"
+
 namespace prism::experiments {
-
-namespace {
-
-// Folds a file into an FNV-1a 64 hash; false when it cannot be opened.
-bool HashFile(const std::string& path, uint64_t* h) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  std::vector<char> buf(1 << 16);
-  while (in.read(buf.data(), static_cast<std::streamsize>(buf.size())) || in.gcount() > 0) {
-    for (std::streamsize i = 0; i < in.gcount(); ++i) {
-      *h ^= static_cast<unsigned char>(buf[static_cast<size_t>(i)]);
-      *h *= 1099511628211ull;
-    }
-  }
-  return true;
-}
-
-std::string Hex12(uint64_t h) {
-  char out[32];
-  std::snprintf(out, sizeof out, "%012llx", static_cast<unsigned long long>(h & 0xffffffffffffull));
-  return out;
-}
-
-constexpr uint64_t kFnvOffset = 1469598103934665603ull;
-
-}  // namespace
 
 std::string ModelDigest(const std::string& dir) {
   uint64_t h = kFnvOffset;

@@ -37,7 +37,7 @@ std::string TaskName(const std::string& t) { return t == "pusht" ? "PushT" : t =
 std::string MethodName(const std::string& m) {
   static const std::map<std::string, std::string> names = {
       {"bc", "BC-only (prior mean)"}, {"mppi", "Vanilla MPPI"}, {"mppi_warm", "Warm-start MPPI"},
-      {"prism_mppi", "PRISM-MPPI"},   {"prism_cem", "PRISM-CEM"}, {"cem", "CEM"}, {"oracle_mppi", "Oracle MPPI"}};
+      {"prism_mppi", "PRISM-MPPI"},   {"prism_cem", "PRISM-CEM"}, {"cem", "CEM"}, {"oracle_mppi", "Oracle MPPI"}, {"oracle_cem", "Oracle CEM"}};
   auto it = names.find(m);
   return it == names.end() ? m : it->second;
 }

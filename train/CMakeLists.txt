@@ -5,6 +5,7 @@ add_library(prism_train STATIC
   torch_models.cc
   sigreg.cc
   world_model_trainer.cc
+  predictor_trainer.cc
   prior_trainer.cc
   line_plot.cc
 )

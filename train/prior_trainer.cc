@@ -7,10 +7,10 @@
 #include <random>
 
 #include "common/dataset/episode_dataset.h"
+#include "common/dataset/latent_cache.h"
 #include "common/nn/world_model.h"
 #include "common/util/file_io.h"
 #include "common/util/progress.h"
-#include "common/util/thread_pool.h"
 #include "train/line_plot.h"
 #include "train/schedule.h"
 #include "train/torch_models.h"
@@ -38,29 +38,7 @@ StatusOr<nlohmann::json> TrainPrior(const PriorTrainOptions& o) {
 
   // 1. Cache frozen-encoder features of every frame (Eigen engine, parallel over frames).
   const int64_t n = ds->frames();
-  Eigen::MatrixXf feats(d, n);
-  {
-    const int threads = std::max(1, o.threads);
-    std::vector<EncoderWorkspace> ws(threads);
-    const int64_t chunk = 512;
-    ProgressBar bar("train-prior: encoding frames", n, o.progress);
-    std::vector<uint8_t> buf;
-    for (int64_t r0 = 0; r0 < n; r0 += chunk) {
-      const int64_t cnt = std::min(chunk, n - r0);
-      buf.resize(static_cast<size_t>(cnt) * wc.image_size * wc.image_size * 3);
-      PRISM_RETURN_IF_ERROR(ds->ReadPixels(r0, cnt, buf.data()));
-      std::vector<Status> errs(cnt);
-      ParallelFor(static_cast<int>(cnt), threads, [&](int i, int w) {
-        Image img(wc.image_size, wc.image_size);
-        std::copy_n(buf.data() + static_cast<size_t>(i) * img.rgb.size(), img.rgb.size(), img.rgb.begin());
-        Eigen::VectorXf z;
-        errs[i] = wm.Encode(img, &ws[w], &z);
-        feats.col(r0 + i) = z;
-      });
-      for (const Status& s : errs) PRISM_RETURN_IF_ERROR(s);
-      bar.Update(r0 + cnt);
-    }
-  }
+  PRISM_ASSIGN_OR_RETURN(Eigen::MatrixXf feats, EncodeFrames(wm, *ds, o.threads, o.progress));
 
   // 2. Samples: every start t whose next H*B actions are all valid; goal = the episode's final frame.
   std::vector<int64_t> order(ds->episodes());

@@ -1,6 +1,8 @@
 #include "train/world_model_trainer.h"
 
+#include <algorithm>
 #include <chrono>
+#include <map>
 #include <filesystem>
 #include <fstream>
 #include <numeric>
@@ -11,6 +13,8 @@
 #include "common/planning/action_scaler.h"
 #include "common/util/file_io.h"
 #include "common/util/progress.h"
+#include "common/util/random.h"
+#include "train/episode_split.h"
 #include "train/line_plot.h"
 #include "train/schedule.h"
 #include "train/sigreg.h"
@@ -26,13 +30,7 @@ struct Windows {
 // Windows of `window` frames `stride` rows apart inside one episode; episodes are split by a seeded shuffle.
 Windows MakeWindows(const EpisodeDataset& ds, int window, int stride, double val_fraction, uint64_t seed) {
   const int64_t e = ds.episodes();
-  std::vector<int64_t> order(e);
-  std::iota(order.begin(), order.end(), 0);
-  std::mt19937_64 rng(seed ^ 0x5A17ull);
-  std::shuffle(order.begin(), order.end(), rng);
-  const int64_t n_val = std::max<int64_t>(e > 1 ? 1 : 0, static_cast<int64_t>(std::llround(val_fraction * e)));
-  std::vector<bool> is_val(e, false);
-  for (int64_t i = 0; i < n_val; ++i) is_val[order[i]] = true;
+  const std::vector<bool> is_val = ValidationEpisodes(e, val_fraction, seed);
   Windows w;
   const int64_t span = static_cast<int64_t>(window - 1) * stride;
   for (int64_t ep = 0; ep < e; ++ep) {
@@ -152,6 +150,53 @@ void RecalibrateOnTrainingWindows(TorchWorldModel& wm, const TrainingTensors& t,
 
 }  // namespace
 
+namespace {
+
+// A compact copy of some episodes: their frames' pixels and actions, and where each episode starts in it.
+struct ResidentSet {
+  TrainingTensors tensors;
+  std::map<int64_t, int64_t> compact_offset;  // dataset episode -> first compact row
+};
+
+StatusOr<ResidentSet> LoadEpisodes(const EpisodeDataset& ds, const ActionScaler& scaler, const std::vector<int64_t>& episodes) {
+  int64_t frames = 0;
+  for (int64_t e : episodes) frames += ds.ep_len()[e];
+  const int p = ds.image_size(), a = ds.action_dim();
+  ResidentSet r;
+  r.tensors.pixels = torch::empty({frames, p, p, 3}, torch::kUInt8);
+  r.tensors.actions = torch::empty({frames, a}, torch::kFloat32);
+  uint8_t* px = r.tensors.pixels.data_ptr<uint8_t>();
+  float* act = r.tensors.actions.data_ptr<float>();
+  int64_t row = 0;
+  for (int64_t e : episodes) {
+    const int64_t off = ds.ep_offset()[e], len = ds.ep_len()[e];
+    r.compact_offset[e] = row;
+    PRISM_RETURN_IF_ERROR(ds.ReadPixels(off, len, px + row * p * p * 3));
+    for (int64_t i = 0; i < len; ++i) {
+      float* dst = act + (row + i) * a;
+      const auto src = ds.actions().row(off + i);
+      if (!src.allFinite()) {
+        std::fill(dst, dst + a, 0.0f);
+        continue;
+      }
+      std::copy(src.data(), src.data() + a, dst);
+      scaler.Transform(dst, 1);
+    }
+    row += len;
+  }
+  return r;
+}
+
+// The episode of every dataset row (for remapping window starts).
+std::vector<int64_t> RowEpisodes(const EpisodeDataset& ds) {
+  std::vector<int64_t> ep(ds.frames());
+  for (int64_t e = 0; e < ds.episodes(); ++e)
+    std::fill(ep.begin() + ds.ep_offset()[e], ep.begin() + ds.ep_offset()[e] + ds.ep_len()[e], e);
+  return ep;
+}
+
+}  // namespace
+
 StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
   const auto t_start = std::chrono::steady_clock::now();
   torch::set_num_threads(std::max(1, o.threads));
@@ -162,6 +207,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
   c.image_size = ds->image_size();
   PRISM_RETURN_IF_ERROR(c.Validate());
   if (o.window < 2) return InvalidArgument("train-wm: --window must be >= 2");
+  if (o.max_frames_in_memory < 0) return InvalidArgument("train-wm: --max-frames-in-memory must be >= 0");
   Windows w = MakeWindows(*ds, o.window, c.action_block, o.val_fraction, o.seed);
   if (w.train.empty() || w.val.empty())
     return InvalidArgument("train-wm: dataset '" + o.data + "' is too small for windows of " + std::to_string(o.window) +
@@ -169,32 +215,121 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
 
   // The action scaler: fitted on the training episodes' actions (NaN rows dropped).
   PRISM_ASSIGN_OR_RETURN(ActionScaler scaler, ActionScaler::Fit(ds->actions()));
-  PRISM_ASSIGN_OR_RETURN(TrainingTensors data, LoadTrainingTensors(*ds, scaler));
-  const torch::Tensor& actions = data.actions;
-  const torch::Tensor& pixels = data.pixels;
+  const bool chunked = o.max_frames_in_memory > 0 && ds->frames() > o.max_frames_in_memory;
+  const std::vector<int64_t> row_episode = chunked ? RowEpisodes(*ds) : std::vector<int64_t>();
+
+  // Validation: the fixed subset; in chunked mode only its episodes are read.
+  torch::Tensor val_rows = ValidationRows(w, o.seed, o.val_windows);
+  TrainingTensors val_data;
+  TrainingTensors all_data;  // the whole set (not chunked)
+  if (!chunked) {
+    PRISM_ASSIGN_OR_RETURN(all_data, LoadTrainingTensors(*ds, scaler));
+    val_data = all_data;
+  } else {
+    std::vector<int64_t> val_eps;
+    auto vr = val_rows.accessor<int64_t, 1>();
+    for (int64_t i = 0; i < val_rows.size(0); ++i) val_eps.push_back(row_episode[vr[i]]);
+    std::sort(val_eps.begin(), val_eps.end());
+    val_eps.erase(std::unique(val_eps.begin(), val_eps.end()), val_eps.end());
+    PRISM_ASSIGN_OR_RETURN(ResidentSet vs, LoadEpisodes(*ds, scaler, val_eps));
+    for (int64_t i = 0; i < val_rows.size(0); ++i) {
+      const int64_t g = vr[i], e = row_episode[g];
+      vr[i] = vs.compact_offset.at(e) + (g - ds->ep_offset()[e]);
+    }
+    val_data = std::move(vs.tensors);
+  }
+  // Training episodes (those with at least one training window), for chunked epochs.
+  std::vector<int64_t> train_eps;
+  if (chunked) {
+    for (int64_t r : w.train) train_eps.push_back(row_episode[r]);
+    train_eps.erase(std::unique(train_eps.begin(), train_eps.end()), train_eps.end());
+  }
 
   TorchWorldModel wm(c);
   torch::optim::AdamW opt(wm->parameters(), torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
-  const int64_t n_train = static_cast<int64_t>(w.train.size());
-  const long steps_per_epoch = o.steps_per_epoch > 0 ? o.steps_per_epoch : std::max<int64_t>(1, n_train / o.batch);
+  const int64_t n_train_all = static_cast<int64_t>(w.train.size());
+  const long steps_per_epoch = o.steps_per_epoch > 0 ? o.steps_per_epoch : std::max<int64_t>(1, n_train_all / o.batch);
   const long total_steps = steps_per_epoch * o.epochs;
-  torch::Tensor train_rows = torch::tensor(w.train, torch::kLong);
-  torch::Tensor val_rows = ValidationRows(w, o.seed, o.val_windows);
   SigRegOptions sro;
   sro.directions = o.sigreg_directions;
 
   const std::string stem = (std::filesystem::path(o.out).parent_path() / std::filesystem::path(o.out).stem()).string();
+  const std::string ckpt = stem + ".ckpt";
   PRISM_RETURN_IF_ERROR(MakeParents(o.out));
-  std::ofstream csv(stem + ".csv");
-  if (!csv) return FailedPrecondition("cannot write '" + stem + ".csv'");
-  csv << "epoch,step,train_pred,train_sigreg,train_rollout,val_pred,val_sigreg,val_rollout,val_total,lr,seconds\n";
   nlohmann::json epochs = nlohmann::json::array();
   double best = INFINITY;
   int best_epoch = -1;
   long step = 0;
+  int first_epoch = 0;
+  double seconds_before = 0;
   std::vector<double> ex, tr, va;
-  bool out_of_time = false;
-  for (int epoch = 0; epoch < o.epochs && !out_of_time; ++epoch) {
+  const nlohmann::json run_key = {{"data", o.data},   {"epochs", o.epochs}, {"steps_per_epoch", steps_per_epoch},
+                                  {"batch", o.batch}, {"seed", o.seed},     {"config", c.ToJson()},
+                                  {"lr", o.lr},       {"window", o.window}, {"max_frames_in_memory", o.max_frames_in_memory}};
+  if (o.resume && std::filesystem::exists(ckpt + "/state.json")) {
+    PRISM_ASSIGN_OR_RETURN(nlohmann::json st, ReadJsonFile(ckpt + "/state.json"));
+    if (st.value("run", nlohmann::json()) != run_key)
+      return FailedPrecondition("train-wm: the checkpoint '" + ckpt + "' was made with other options; rerun without --resume");
+    try {
+      torch::load(wm, ckpt + "/model.pt");
+      torch::load(opt, ckpt + "/optim.pt");
+    } catch (const std::exception& e) {
+      return DataLoss("train-wm: cannot read the checkpoint '" + ckpt + "': " + e.what());
+    }
+    first_epoch = st.at("epoch").get<int>();
+    step = st.at("step").get<long>();
+    best = st.at("best").is_null() ? INFINITY : st.at("best").get<double>();
+    best_epoch = st.value("best_epoch", -1);
+    epochs = st.value("epochs", nlohmann::json::array());
+    seconds_before = st.value("seconds", 0.0);
+    for (const auto& e : epochs) {
+      ex.push_back(e["epoch"].get<double>());
+      tr.push_back(e["train_pred"].get<double>() + o.sigreg_lambda * e["train_sigreg"].get<double>() +
+                   o.rollout_weight * e["train_rollout"].get<double>());
+      va.push_back(e["val_total"].get<double>());
+    }
+    // The generator as the uninterrupted run left it after validating epoch first_epoch.
+    torch::manual_seed(o.seed + 1000 + static_cast<uint64_t>(first_epoch - 1));
+    if (o.progress) std::fprintf(stderr, "train-wm: resuming after epoch %d of %d\n", first_epoch, o.epochs);
+  }
+  auto elapsed = [&] {
+    return seconds_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  };
+  std::ofstream csv(stem + ".csv");
+  if (!csv) return FailedPrecondition("cannot write '" + stem + ".csv'");
+  csv << "epoch,step,train_pred,train_sigreg,train_rollout,val_pred,val_sigreg,val_rollout,val_total,lr,seconds\n";
+  for (const auto& e : epochs)
+    csv << e["epoch"] << "," << e.value("step", 0L) << "," << e["train_pred"] << "," << e["train_sigreg"] << ","
+        << e["train_rollout"] << "," << e["val_pred"] << "," << e["val_sigreg"] << "," << e["val_rollout"] << ","
+        << e["val_total"] << "," << e.value("lr", 0.0) << "," << e["seconds"] << "\n";
+  csv.flush();
+  bool out_of_time = false, stopped_early = false;
+  int64_t n_train = n_train_all;
+  for (int epoch = first_epoch; epoch < o.epochs && !out_of_time; ++epoch) {
+    // This epoch's training windows and pixels: all of them, or a seeded subset of episodes that fits.
+    TrainingTensors chunk_data;
+    torch::Tensor train_rows;
+    if (!chunked) {
+      train_rows = torch::tensor(w.train, torch::kLong);
+    } else {
+      std::vector<int64_t> eps = train_eps;
+      std::mt19937_64 rng(DeriveKey({o.seed, 0xC4u, static_cast<uint64_t>(epoch)}));
+      std::shuffle(eps.begin(), eps.end(), rng);
+      int64_t frames = 0;
+      size_t take = 0;
+      while (take < eps.size() && frames + ds->ep_len()[eps[take]] <= o.max_frames_in_memory) frames += ds->ep_len()[eps[take++]];
+      eps.resize(std::max<size_t>(1, take));
+      std::sort(eps.begin(), eps.end());
+      PRISM_ASSIGN_OR_RETURN(ResidentSet rs, LoadEpisodes(*ds, scaler, eps));
+      std::vector<int64_t> rows;
+      const int64_t span = static_cast<int64_t>(o.window - 1) * c.action_block;
+      for (int64_t e : eps)
+        for (int64_t r = 0; r + span <= ds->ep_len()[e] - 1; ++r) rows.push_back(rs.compact_offset.at(e) + r);
+      train_rows = torch::tensor(rows, torch::kLong);
+      chunk_data = std::move(rs.tensors);
+    }
+    const TrainingTensors& data = chunked ? chunk_data : all_data;
+    n_train = train_rows.size(0);
     wm->train();
     torch::Tensor perm = torch::randperm(n_train, torch::kLong);
     double sum_pred = 0, sum_sig = 0, sum_roll = 0;
@@ -205,7 +340,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
       for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
       const int64_t begin = (s * o.batch) % n_train;
       torch::Tensor idx = perm.narrow(0, begin, std::min<int64_t>(o.batch, n_train - begin));
-      Losses l = WindowLosses(wm, pixels, actions, train_rows.index_select(0, idx), o.window, sro, o.rollout_weight > 0);
+      Losses l = WindowLosses(wm, data.pixels, data.actions, train_rows.index_select(0, idx), o.window, sro, o.rollout_weight > 0);
       torch::Tensor loss = l.pred + o.sigreg_lambda * l.sigreg + o.rollout_weight * l.rollout;
       opt.zero_grad();
       loss.backward();
@@ -226,20 +361,23 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
       }
     }
     bar.Finish();
+    chunk_data = TrainingTensors();  // free this epoch's pixels before validation
     // Validation on a fixed subset with fixed SIGReg directions, in eval mode (BatchNorm running stats).
-    const ValLosses val = Validate(wm, data, val_rows, o.window, sro, o.seed);
+    const ValLosses val = Validate(wm, val_data, val_rows, o.window, sro, o.seed);
     const double vp = val.pred, vs = val.sigreg, vr = val.rollout;
     torch::manual_seed(o.seed + 1000 + static_cast<uint64_t>(epoch));  // training draws stay seeded after val
     // Checkpoints are chosen by the validation prediction + rollout error unless select_by_total: the eval-mode
     // SIGReg term (BatchNorm running statistics) swings 11-137 between epochs and would dominate.
     const double vt = vp + o.sigreg_lambda * vs + o.rollout_weight * vr, tp = sum_pred / std::max(1L, count), ts = sum_sig / std::max(1L, count);
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    const double secs = elapsed();
     const double tr_roll = sum_roll / std::max(1L, count);
+    const double lr_now = WarmupCosine(o.lr, step, o.warmup_steps, total_steps);
     csv << epoch + 1 << "," << step << "," << tp << "," << ts << "," << tr_roll << "," << vp << "," << vs << "," << vr
-        << "," << vt << "," << WarmupCosine(o.lr, step, o.warmup_steps, total_steps) << "," << secs << "\n";
+        << "," << vt << "," << lr_now << "," << secs << "\n";
     csv.flush();
-    epochs.push_back({{"epoch", epoch + 1}, {"train_pred", tp}, {"train_sigreg", ts}, {"train_rollout", tr_roll},
-                      {"val_pred", vp}, {"val_sigreg", vs}, {"val_rollout", vr}, {"val_total", vt}, {"seconds", secs}});
+    epochs.push_back({{"epoch", epoch + 1}, {"step", step}, {"train_pred", tp}, {"train_sigreg", ts}, {"train_rollout", tr_roll},
+                      {"val_pred", vp}, {"val_sigreg", vs}, {"val_rollout", vr}, {"val_total", vt}, {"lr", lr_now},
+                      {"seconds", secs}, {"train_windows_this_epoch", n_train}});
     ex.push_back(epoch + 1);
     tr.push_back(tp + o.sigreg_lambda * ts + o.rollout_weight * tr_roll);
     va.push_back(vt);
@@ -271,11 +409,33 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
                              {"train_pred", tp},
                              {"wall_seconds", secs},
                              {"git_commit", PRISM_GIT_COMMIT}};
+      if (chunked) prov["max_frames_in_memory"] = o.max_frames_in_memory;
       std::map<std::string, std::string> meta = {{"config", c.ToJson().dump()},
                                                  {"scaler", scaler.ToJson().dump()},
                                                  {"format", "prism-world-model-v1"},
                                                  {"provenance", prov.dump()}};
       PRISM_RETURN_IF_ERROR(ExportSafetensors(*wm, o.out, meta));
+    }
+    if (!out_of_time) {  // a whole epoch: checkpoint it (a partial epoch is not resumable bit for bit)
+      std::filesystem::create_directories(ckpt);
+      try {
+        torch::save(wm, ckpt + "/model.pt.tmp");
+        torch::save(opt, ckpt + "/optim.pt.tmp");
+      } catch (const std::exception& e) {
+        return DataLoss("train-wm: cannot write the checkpoint: " + std::string(e.what()));
+      }
+      std::error_code ec;
+      std::filesystem::rename(ckpt + "/model.pt.tmp", ckpt + "/model.pt", ec);
+      if (!ec) std::filesystem::rename(ckpt + "/optim.pt.tmp", ckpt + "/optim.pt", ec);
+      if (ec) return DataLoss("train-wm: cannot move the checkpoint into place: " + ec.message());
+      const nlohmann::json st = {{"run", run_key},   {"epoch", epoch + 1},   {"step", step},
+                                 {"best", std::isfinite(best) ? nlohmann::json(best) : nlohmann::json(nullptr)},
+                                 {"best_epoch", best_epoch}, {"epochs", epochs}, {"seconds", secs}};
+      PRISM_RETURN_IF_ERROR(WriteFileAtomic(ckpt + "/state.json", st.dump(1)));
+      if (o.stop_after_epochs > 0 && epoch + 1 - first_epoch >= o.stop_after_epochs && epoch + 1 < o.epochs) {
+        stopped_early = true;
+        break;
+      }
     }
   }
   LinePlotOptions po;
@@ -284,13 +444,14 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
   po.y_label = "loss (pred + lambda sigreg + w rollout)";
   po.log_y = true;
   PRISM_RETURN_IF_ERROR(WriteLinePlot(stem + ".png", {{"train", ex, tr}, {"val", ex, va}}, po));
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  const double secs = elapsed();
   int64_t params = 0;
   for (const auto& p : wm->parameters()) params += p.numel();
   return nlohmann::json{{"out", o.out},           {"best_epoch", best_epoch}, {"best_val_select", best},
                         {"select_rule", o.select_by_total ? "total" : "pred_rollout"},
                         {"epochs", epochs},       {"wall_seconds", secs},     {"params", params},
-                        {"train_windows", n_train}, {"val_windows", w.val.size()}, {"stopped_by_time_limit", out_of_time},
+                        {"train_windows", n_train_all}, {"val_windows", w.val.size()}, {"stopped_by_time_limit", out_of_time},
+                        {"chunked", chunked},     {"resumed_after_epoch", first_epoch}, {"stopped_early", stopped_early},
                         {"config", c.ToJson()}};
 }
 

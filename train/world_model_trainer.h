@@ -39,6 +39,17 @@ struct WorldModelTrainOptions {
   uint64_t seed = 0;
   int threads = 2;          // torch intra-op threads; runs are bit-reproducible at 1
   double max_minutes = 0;   // stop after this wall time (0 = no limit), keeping the best checkpoint
+  // Frames whose pixels may be in memory at once (0 = no limit). A larger set is read in
+  // chunks: each epoch trains on a seeded random subset of the training episodes that fits
+  // (read with HDF5 hyperslabs), and validation reads only its own episodes, so 1 M-frame sets
+  // (12 GB of 64 px pixels) train in a few GB.
+  int64_t max_frames_in_memory = 0;
+  // Stop after this many whole epochs in this run (0 = no limit), checkpointed: a long training split
+  // into pieces (e.g. one per session) with --resume.
+  int stop_after_epochs = 0;
+  // Continue from <out stem>.ckpt/ (model, optimiser, epoch, best, curves), written after every
+  // epoch; the options must match. A resumed run is bit-identical to an uninterrupted one at one thread.
+  bool resume = false;
   bool progress = true;
 };
 

@@ -67,6 +67,7 @@ Status EvalAssets::Generate(const std::string& task, const std::string& path) {
   c.episodes = options_.eval_episodes;
   c.seed = options_.eval_seed;
   c.image_size = options_.eval_image_size;
+  PRISM_RETURN_IF_ERROR(ApplyCollectRecipe(options_.eval_recipe, &c));
   c.out = path;
   c.workers = std::max(1, options_.collect_threads);
   c.progress = false;
@@ -84,6 +85,10 @@ StatusOr<const EpisodeDataset*> EvalAssets::EvalSet(const std::string& task) {
   const auto& a = data->attributes();
   const bool seed_ok = a.contains("seed") && a["seed"].is_number_integer() &&
                        a["seed"].get<int64_t>() == static_cast<int64_t>(options_.eval_seed);
+  if (a.contains("recipe") && a["recipe"] != options_.eval_recipe)
+    return FailedPrecondition("evaluation set '" + path + "' was collected with recipe " + a["recipe"].dump() +
+                              ", but this worker expects --eval-recipe " + options_.eval_recipe +
+                              "; delete the file or pass a matching flag");
   if (!seed_ok || data->episodes() != options_.eval_episodes)
     return FailedPrecondition("evaluation set '" + path + "' has seed " + (a.contains("seed") ? a["seed"].dump() : "?") +
                               " and " + std::to_string(data->episodes()) + " episodes, but this worker expects --eval-seed " +

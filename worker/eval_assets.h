@@ -3,7 +3,7 @@
 //
 // Evaluation sets live at <data_dir>/<task>-eval.h5. A missing one is made
 // here, deterministically, with Collect(task, eval_episodes, eval_seed,
-// image_size): under an exclusive flock on <data_dir>/.<task>-eval.lock (so
+// image_size, eval_recipe): under an exclusive flock on <data_dir>/.<task>-eval.lock (so
 // two workers on one machine don't both make it), written to a temporary file
 // and renamed into place by the dataset writer. The same flags give the same
 // file on every machine. An existing file whose seed or episode count differs
@@ -31,6 +31,9 @@ struct AssetOptions {
   int eval_episodes = 200;
   uint64_t eval_seed = 1000;
   int eval_image_size = 64;
+  // The collection recipe of a generated evaluation set (common/dataset/collect.h: v1 matches the shipped
+  // models' evaluation set; v2 the reference's pace). An existing file with another "recipe" is refused.
+  std::string eval_recipe = "v1";
   int collect_threads = 1;
 };
 

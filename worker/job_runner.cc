@@ -25,7 +25,7 @@ StatusOr<JobOutput> RunJob(const json& spec, EvalAssets& assets, int threads, co
 
   PRISM_ASSIGN_OR_RETURN(const EpisodeDataset* data, assets.EvalSet(o.task));
   ModelBundle models;
-  if (o.method != Method::kOracleMppi) {
+  if (!MethodIsOracle(o.method)) {
     const std::string dir = spec.contains("models") && spec["models"].is_string() ? spec["models"].get<std::string>() : "";
     PRISM_ASSIGN_OR_RETURN(models, assets.Models(o.task, dir, MethodUsesPrior(o.method)));
   }

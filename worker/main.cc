@@ -25,6 +25,8 @@ int main(int argc, char** argv) {
   app.add_option("--models-dir", o.assets.models_dir, "models: <dir>/<task>/wm.safetensors, prior.safetensors")->capture_default_str();
   app.add_option("--eval-episodes", o.assets.eval_episodes, "episodes of a generated evaluation set (an existing one must match)")->check(CLI::Range(1, 1000000))->capture_default_str();
   app.add_option("--eval-seed", o.assets.eval_seed, "seed of a generated evaluation set (an existing one must match)")->capture_default_str();
+  app.add_option("--eval-recipe", o.assets.eval_recipe, "collection recipe of a generated evaluation set (v1, v2)")
+      ->check(CLI::IsMember({"v1", "v2"}))->capture_default_str();
   app.add_option("--eval-image-size", o.assets.eval_image_size, "image size of a generated evaluation set")->check(CLI::Range(8, 1024))->capture_default_str();
   app.add_option("--test-delay-ms", o.test_delay_ms, "testing only: wait this long after each claim, heartbeating")->group("Testing");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();

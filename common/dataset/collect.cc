@@ -61,6 +61,33 @@ Status CollectEpisode(Task& task, Expert& expert, uint64_t seed, int episode, in
   return Status::Ok();
 }
 
+Status ApplyCollectRecipe(const std::string& recipe, CollectOptions* o) {
+  if (o->task != "pusht" && o->task != "cube") return InvalidArgument("collect recipe: unknown task '" + o->task + "'");
+  const bool pusht = o->task == "pusht";
+  if (recipe == "v1") {
+    o->action_noise = pusht ? 0.2 : 0.1;
+    o->action_noise_max = 0;
+    o->pace = 1.0;
+    o->detour_probability = 0;
+    o->continue_after_goal = false;
+    o->max_steps = 0;
+    o->task_options = pusht ? nlohmann::json{{"friction", 1.0}, {"clip_actions", true}} : nlohmann::json::object();
+  } else if (recipe == "v2") {
+    o->task_options = nlohmann::json::object();
+    if (pusht) {
+      o->action_noise = 0.1, o->action_noise_max = 0.4, o->pace = 0.6, o->detour_probability = 0.5, o->max_steps = 600;
+      o->continue_after_goal = false;
+    } else {
+      o->action_noise = 0.05, o->action_noise_max = 0.15, o->pace = 1.0, o->detour_probability = 0, o->max_steps = 200;
+      o->continue_after_goal = true;
+    }
+  } else {
+    return InvalidArgument("unknown collect recipe '" + recipe + "' (valid: v1, v2)");
+  }
+  o->recipe = recipe;
+  return Status::Ok();
+}
+
 StatusOr<CollectSummary> Collect(const CollectOptions& o) {
   if (o.episodes < 1) return InvalidArgument("collect: --episodes must be >= 1");
   if (o.image_size < 8 || o.image_size > 1024) return InvalidArgument("collect: --image-size must be in [8, 1024]");
@@ -69,12 +96,22 @@ StatusOr<CollectSummary> Collect(const CollectOptions& o) {
   if (o.noisy_fraction < 0 || o.noisy_fraction > 1) return InvalidArgument("collect: --noisy-fraction must be in [0, 1]");
   if (o.noisy_fraction > 0 && o.noisy_action_noise <= 0)
     return InvalidArgument("collect: --noisy-fraction needs --noisy-noise > 0");
-  PRISM_ASSIGN_OR_RETURN(auto probe, MakeTask(o.task));
+  PRISM_ASSIGN_OR_RETURN(auto probe, MakeTask(o.task, o.task_options));
   const int max_steps = o.max_steps > 0 ? o.max_steps : DefaultMaxSteps(o.task);
   ExpertOptions eo;
   eo.action_noise = o.action_noise >= 0 ? o.action_noise : DefaultActionNoise(o.task);
+  eo.action_noise_max = o.action_noise_max;
+  eo.pace = o.pace;
+  eo.detour_probability = o.detour_probability;
+  eo.continue_after_goal = o.continue_after_goal;
+  if (o.pace <= 0 || o.pace > 1) return InvalidArgument("collect: --pace must be in (0, 1]");
+  if (o.detour_probability < 0 || o.detour_probability > 1) return InvalidArgument("collect: --detour-probability must be in [0, 1]");
+  if (o.action_noise_max > 0 && o.action_noise_max < eo.action_noise)
+    return InvalidArgument("collect: --noise-max must be >= --noise");
   ExpertOptions noisy_eo;
+  noisy_eo = eo;
   noisy_eo.action_noise = o.noisy_action_noise;
+  noisy_eo.action_noise_max = 0;
   probe->Reset(0);
   PRISM_ASSIGN_OR_RETURN(auto writer, EpisodeWriter::Create(o.out, o.image_size, probe->action_dim(),
                                                             static_cast<int>(probe->ObservationState().size()),
@@ -90,7 +127,7 @@ StatusOr<CollectSummary> Collect(const CollectOptions& o) {
   std::vector<std::thread> pool;
   for (int w = 0; w < threads; ++w) {
     pool.emplace_back([&] {
-      auto task = MakeTask(o.task);
+      auto task = MakeTask(o.task, o.task_options);
       auto expert = MakeExpert(o.task, eo);
       auto noisy_expert = MakeExpert(o.task, noisy_eo);
       Status st = !task.ok()           ? task.status()
@@ -162,7 +199,15 @@ StatusOr<CollectSummary> Collect(const CollectOptions& o) {
                           {"expert_action_noise", eo.action_noise},
                           {"max_steps", max_steps},
                           {"action_dim", probe->action_dim()},
+                          {"task_options", probe->options()},
                           {"git_commit", PRISM_GIT_COMMIT}};  // no timings: the same seed gives the same bytes
+  if (o.continue_after_goal) attrs["continue_after_goal"] = true;
+  if (!o.recipe.empty()) attrs["recipe"] = o.recipe;
+  if (o.pace != 1.0 || o.action_noise_max > 0 || o.detour_probability > 0) {  // only then: older sets keep their attributes
+    attrs["expert_pace"] = o.pace;
+    attrs["expert_action_noise_max"] = std::max(o.action_noise_max, eo.action_noise);
+    attrs["detour_probability"] = o.detour_probability;
+  }
   if (o.noisy_fraction > 0) {  // only then, so datasets without noisy episodes keep their bytes
     attrs["noisy_fraction"] = o.noisy_fraction;
     attrs["noisy_action_noise"] = o.noisy_action_noise;

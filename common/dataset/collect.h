@@ -22,6 +22,11 @@ namespace prism {
 
 struct CollectOptions {
   std::string task;
+  // The named collection recipe these options came from (ApplyCollectRecipe), recorded as the "recipe"
+  // attribute; empty: options set one by one.
+  std::string recipe;
+  // Simulator options (MakeTask); resolved and recorded in the file's "task_options" attribute.
+  nlohmann::json task_options = nlohmann::json::object();
   int episodes = 100;
   uint64_t seed = 0;
   std::string out;
@@ -29,6 +34,10 @@ struct CollectOptions {
   int workers = 1;
   int max_steps = 0;          // 0: the task's default (pusht 300, cube 200)
   double action_noise = -1;   // < 0: the task's default (pusht 0.2, cube 0.1: diverse data for the world model)
+  double action_noise_max = 0;  // > action_noise: per-episode noise std uniform in [action_noise, action_noise_max]
+  double pace = 1.0;            // expert speed factor (ExpertOptions::pace)
+  double detour_probability = 0;  // PushT: share of episodes with an intermediate pose (ExpertOptions)
+  bool continue_after_goal = false;  // Cube: new targets after each placement, episodes run max_steps
   // A seeded share of the episodes runs with a larger noise, so the world model also sees actions far from the
   // expert's (a planner proposes such actions; a model trained on expert actions alone is exploited by them).
   // Episode e is noisy iff a uniform draw from (seed, e) is below noisy_fraction.
@@ -46,6 +55,15 @@ struct CollectSummary {
   double seconds_per_episode = 0;
   nlohmann::json ToJson() const;
 };
+
+// The named collection recipes (issue 12), one definition for the CLI, the pipeline and the workers:
+//   v1  the sets before 2026-12-15: pusht noise 0.2, {"friction": 1, "clip_actions": true}, pace 1;
+//       cube noise 0.1, episodes end after the first placement;
+//   v2  the reference's scale and pace: pusht pace 0.6, detour probability 0.5, per-episode noise in
+//       [0.1, 0.4], max 600 steps, the reference's physics; cube 200-step episodes (new targets after each
+//       placement), per-episode noise in [0.05, 0.15].
+// Sets o->task-specific fields (task must be set); an unknown name is an error listing the valid ones.
+Status ApplyCollectRecipe(const std::string& recipe, CollectOptions* o);
 
 int DefaultMaxSteps(const std::string& task);
 double DefaultActionNoise(const std::string& task);

@@ -1,5 +1,6 @@
 #include "common/evaluation/evaluation.h"
 
+#include <cmath>
 #include <chrono>
 #include <mutex>
 
@@ -25,7 +26,7 @@ nlohmann::json EpisodeRecord::ToJson() const {
 }
 
 Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const StartGoal& sg,
-                  const EvalProtocol& protocol, uint64_t episode_key, EpisodeRecord* out) {
+                  const EvalProtocol& protocol, uint64_t episode_key, EpisodeRecord* out, Episode* recording) {
   out->start_row = sg.start_row;
   out->goal_row = sg.goal_row;
   task.Reset(DeriveKey({episode_key, 0x7E5E7}));
@@ -40,7 +41,24 @@ Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const 
   PRISM_RETURN_IF_ERROR(policy.Begin(goal, episode_key));
   Eigen::MatrixXf actions;
   Eigen::Index next = 0;
-  Image obs;
+  Image obs, frame;
+  const int a = task.action_dim();
+  auto record = [&](const float* action) -> Status {
+    PRISM_RETURN_IF_ERROR(task.Render(data.image_size(), &frame));
+    recording->pixels.insert(recording->pixels.end(), frame.rgb.begin(), frame.rgb.end());
+    const std::vector<float> s = task.ObservationState();
+    recording->states.insert(recording->states.end(), s.begin(), s.end());
+    const TaskState sim = task.GetState();
+    recording->sim_states.insert(recording->sim_states.end(), sim.begin(), sim.end());
+    if (action) recording->actions.insert(recording->actions.end(), action, action + a);
+    else recording->actions.insert(recording->actions.end(), a, NAN);
+    ++recording->frames;
+    return Status::Ok();
+  };
+  if (recording) {
+    *recording = Episode();
+    recording->image_size = data.image_size();
+  }
   const int every = std::max(1, policy.observe_every());
   for (int t = 0; t < protocol.budget; ++t) {
     if (size > 0 && t % every == 0) {
@@ -57,6 +75,7 @@ Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const 
       out->prior_ms_total += stats.prior_ms;
       next = 0;
     }
+    if (recording) PRISM_RETURN_IF_ERROR(record(actions.col(next).data()));
     task.Step(actions.col(next++).data());
     out->steps = t + 1;
     if (task.IsSuccess(goal.state)) {
@@ -66,6 +85,10 @@ Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const 
     }
   }
   out->final_distance = task.Distance(goal.state);
+  if (recording) {
+    PRISM_RETURN_IF_ERROR(record(nullptr));
+    recording->expert_success = out->success;
+  }
   return Status::Ok();
 }
 
@@ -82,8 +105,8 @@ StatusOr<ModelBundle> ModelBundle::Load(const std::string& dir, bool need_prior)
 
 StatusOr<std::unique_ptr<Policy>> MakePolicy(Method method, const PlannerConfig& config, const ModelBundle& models,
                                              const Task& task, const ActionScaler& dataset_scaler) {
-  if (method == Method::kOracleMppi) {
-    PRISM_ASSIGN_OR_RETURN(auto p, OraclePolicy::Create(config, task, dataset_scaler));
+  if (MethodIsOracle(method)) {
+    PRISM_ASSIGN_OR_RETURN(auto p, OraclePolicy::Create(method, config, task, dataset_scaler));
     return std::unique_ptr<Policy>(std::move(p));
   }
   if (!models.world_model) return FailedPrecondition("method '" + std::string(MethodName(method)) + "' needs models (--models DIR)");
@@ -113,7 +136,7 @@ StatusOr<EvalResult> RunEvaluation(const EvalOptions& o, const EpisodeDataset& d
   std::vector<std::unique_ptr<Task>> tasks;
   std::vector<std::unique_ptr<Policy>> policies;
   for (int w = 0; w < threads; ++w) {
-    PRISM_ASSIGN_OR_RETURN(auto t, o.make_task ? o.make_task() : MakeTask(o.task));
+    PRISM_ASSIGN_OR_RETURN(auto t, o.make_task ? o.make_task() : MakeTask(o.task, o.task_options));
     PRISM_ASSIGN_OR_RETURN(auto p, MakePolicy(o.method, o.planner, models, *t, scaler));
     tasks.push_back(std::move(t));
     policies.push_back(std::move(p));

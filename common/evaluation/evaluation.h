@@ -40,8 +40,12 @@ struct EpisodeRecord {
   nlohmann::json ToJson() const;
 };
 
+// With `recording`, every executed step is also stored as a dataset episode (the
+// frame rendered at data.image_size(), the raw action, the observation and simulator
+// states; the final frame's action NaN), for training on what a planner really did.
 Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const StartGoal& sg,
-                  const EvalProtocol& protocol, uint64_t episode_key, EpisodeRecord* out);
+                  const EvalProtocol& protocol, uint64_t episode_key, EpisodeRecord* out,
+                  Episode* recording = nullptr);
 
 // Loaded, read-only models shared by all threads.
 struct ModelBundle {
@@ -53,6 +57,8 @@ struct ModelBundle {
 
 struct EvalOptions {
   std::string task;
+  // Simulator options for MakeTask (default: the task's defaults, the reference's physics).
+  nlohmann::json task_options = nlohmann::json::object();
   Method method = Method::kPrismMppi;
   PlannerConfig planner;
   EvalProtocol protocol;
@@ -61,7 +67,7 @@ struct EvalOptions {
   int episodes = 50;
   int threads = 1;
   bool progress = false;
-  // Makes each thread's task; defaults to the registry's MakeTask(task). Tests inject fakes here.
+  // Makes each thread's task; defaults to the registry's MakeTask(task, task_options). Tests inject fakes here.
   std::function<StatusOr<std::unique_ptr<Task>>()> make_task;
 };
 
@@ -73,7 +79,7 @@ struct EvalResult {
   nlohmann::json ToJson() const;
 };
 
-// `models` may be empty for oracle_mppi. The oracle's action scaler is fitted on
+// `models` may be empty for the oracles (oracle_mppi, oracle_cem). The oracle's action scaler is fitted on
 // the evaluation set's actions.
 StatusOr<EvalResult> RunEvaluation(const EvalOptions& options, const EpisodeDataset& data, const ModelBundle& models);
 

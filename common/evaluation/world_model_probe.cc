@@ -53,7 +53,8 @@ nlohmann::json ProbeResult::ToJson() const {
 StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDataset& data, const ModelBundle& models) {
   PRISM_RETURN_IF_ERROR(o.planner.Validate());
   if (o.pairs < 1) return InvalidArgument("probe: pairs must be >= 1");
-  if (o.method == Method::kOracleMppi) return InvalidArgument("probe: oracle_mppi has no world model to probe");
+  if (MethodIsOracle(o.method))
+    return InvalidArgument("probe: " + std::string(MethodName(o.method)) + " has no world model to probe");
   if (!models.world_model) return FailedPrecondition("probe: needs a world model (--models DIR)");
   if (MethodUsesPrior(o.method) && !models.prior)
     return FailedPrecondition("probe: method '" + std::string(MethodName(o.method)) + "' needs prior.safetensors");
@@ -73,7 +74,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   if (!scaler) return InvalidArgument("probe: the world-model file has no 'scaler' metadata and no prior was given");
 
   PRISM_ASSIGN_OR_RETURN(std::vector<StartGoal> sgs, ChooseStartGoals(data, o.protocol, o.seed, o.pairs));
-  PRISM_ASSIGN_OR_RETURN(std::unique_ptr<Task> task, MakeTask(o.task));
+  PRISM_ASSIGN_OR_RETURN(std::unique_ptr<Task> task, MakeTask(o.task, o.task_options));
   if (task->action_dim() != c.action_dim)
     return InvalidArgument("world model has action_dim " + std::to_string(c.action_dim) + ", task '" + o.task + "' has " +
                            std::to_string(task->action_dim()));

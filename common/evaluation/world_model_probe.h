@@ -35,6 +35,7 @@ namespace prism {
 
 struct ProbeOptions {
   std::string task;
+  nlohmann::json task_options = nlohmann::json::object();  // simulator options (MakeTask)
   Method method = Method::kCem;  // the planner whose plan is probed
   PlannerConfig planner;         // defaults: K = 300 (set by the caller), J = 30, H = 5
   EvalProtocol protocol;

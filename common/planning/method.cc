@@ -6,7 +6,7 @@
 namespace prism {
 namespace {
 
-constexpr std::array<std::pair<Method, std::string_view>, 7> kNames = {{
+constexpr std::array<std::pair<Method, std::string_view>, 8> kNames = {{
     {Method::kBc, "bc"},
     {Method::kMppi, "mppi"},
     {Method::kMppiWarm, "mppi_warm"},
@@ -14,6 +14,7 @@ constexpr std::array<std::pair<Method, std::string_view>, 7> kNames = {{
     {Method::kPrismCem, "prism_cem"},
     {Method::kCem, "cem"},
     {Method::kOracleMppi, "oracle_mppi"},
+    {Method::kOracleCem, "oracle_cem"},
 }};
 
 }  // namespace
@@ -54,7 +55,8 @@ Optimizer MethodOptimizer(Method m) {
   switch (m) {
     case Method::kBc: return Optimizer::kNone;
     case Method::kPrismCem:
-    case Method::kCem: return Optimizer::kCem;
+    case Method::kCem:
+    case Method::kOracleCem: return Optimizer::kCem;
     default: return Optimizer::kMppi;
   }
 }
@@ -62,7 +64,8 @@ Optimizer MethodOptimizer(Method m) {
 bool MethodUsesPrior(Method m) {
   return m == Method::kBc || m == Method::kMppiWarm || m == Method::kPrismMppi || m == Method::kPrismCem;
 }
-bool MethodUsesWorldModel(Method m) { return m != Method::kBc && m != Method::kOracleMppi; }
+bool MethodUsesWorldModel(Method m) { return m != Method::kBc && !MethodIsOracle(m); }
+bool MethodIsOracle(Method m) { return m == Method::kOracleMppi || m == Method::kOracleCem; }
 bool MethodUsesSamples(Method m) { return m != Method::kBc; }
 
 std::string_view InitModeName(InitMode m) {

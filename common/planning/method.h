@@ -7,7 +7,8 @@
 //   prism_mppi   PRISM: init by product-of-Gaussians fusion, sigma fixed
 //   prism_cem    PoG init, then CEM refits mean and std each iteration
 //   cem          vanilla CEM: init N(0, sigma_pi^2)
-//   oracle_mppi  MPPI over the true simulator (an upper bound)
+//   oracle_mppi  MPPI over the true simulator (an upper bound for mppi)
+//   oracle_cem   CEM over the true simulator (an upper bound for cem)
 #pragma once
 
 #include <string>
@@ -18,7 +19,7 @@
 
 namespace prism {
 
-enum class Method { kBc, kMppi, kMppiWarm, kPrismMppi, kPrismCem, kCem, kOracleMppi };
+enum class Method { kBc, kMppi, kMppiWarm, kPrismMppi, kPrismCem, kCem, kOracleMppi, kOracleCem };
 
 // How the first iteration's sampling distribution is built (protocol.md section 1).
 enum class InitMode { kNone, kWarmStart, kPog };
@@ -33,7 +34,8 @@ const std::vector<Method>& AllMethods();
 InitMode MethodInitMode(Method m);
 Optimizer MethodOptimizer(Method m);
 bool MethodUsesPrior(Method m);       // bc, mppi_warm, prism_mppi, prism_cem
-bool MethodUsesWorldModel(Method m);  // every planner except bc and oracle_mppi
+bool MethodUsesWorldModel(Method m);  // every planner except bc and the oracles
+bool MethodIsOracle(Method m);        // oracle_mppi, oracle_cem: plan over the true simulator, need no models
 bool MethodUsesSamples(Method m);     // K matters (all but bc)
 std::string_view InitModeName(InitMode m);
 

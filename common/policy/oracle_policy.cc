@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include "common/planning/cem/cem_planner.h"
+#include "common/planning/mppi/mppi_planner.h"
 #include "common/planning/prior_fusion.h"
 #include "common/util/random.h"
 
@@ -22,16 +24,24 @@ void OracleCost::Evaluate(const Eigen::Ref<const Eigen::MatrixXf>& candidates, E
   }
 }
 
-OraclePolicy::OraclePolicy(const PlannerConfig& config, std::unique_ptr<Task> sim, ActionScaler scaler)
-    : config_(config), scaler_(scaler), cost_(std::move(sim), std::move(scaler)), planner_(config) {}
+OraclePolicy::OraclePolicy(const PlannerConfig& config, std::unique_ptr<Task> sim, ActionScaler scaler,
+                           std::unique_ptr<Planner> planner)
+    : config_(config), scaler_(scaler), cost_(std::move(sim), std::move(scaler)), planner_(std::move(planner)) {}
 
-StatusOr<std::unique_ptr<OraclePolicy>> OraclePolicy::Create(const PlannerConfig& config, const Task& task,
+StatusOr<std::unique_ptr<OraclePolicy>> OraclePolicy::Create(Method method, const PlannerConfig& config, const Task& task,
                                                              ActionScaler scaler) {
   PRISM_RETURN_IF_ERROR(config.Validate());
+  if (!MethodIsOracle(method))
+    return InvalidArgument("oracle: method '" + std::string(MethodName(method)) + "' is not an oracle (oracle_mppi, oracle_cem)");
+  std::unique_ptr<Planner> planner;
+  if (MethodOptimizer(method) == Optimizer::kCem)
+    planner = std::make_unique<CemPlanner>(config);
+  else
+    planner = std::make_unique<MppiPlanner>(config);
   if (scaler.dim() != task.action_dim())
     return InvalidArgument("oracle: scaler has " + std::to_string(scaler.dim()) + " dims, task '" +
                            std::string(task.name()) + "' has " + std::to_string(task.action_dim()));
-  return std::unique_ptr<OraclePolicy>(new OraclePolicy(config, task.Clone(), std::move(scaler)));
+  return std::unique_ptr<OraclePolicy>(new OraclePolicy(config, task.Clone(), std::move(scaler), std::move(planner)));
 }
 
 Status OraclePolicy::Begin(const EpisodeGoal& goal, uint64_t episode_key) {
@@ -46,7 +56,7 @@ Status OraclePolicy::Act(const Task& task, int call_index, Eigen::MatrixXf* acti
   DiagonalGaussian init;
   PRISM_RETURN_IF_ERROR(InitialDistribution(InitMode::kNone, config_, config_.PlanSize(a), nullptr, &init));
   cost_.Bind(task.GetState(), goal_);
-  planner_.Plan(init, DeriveKey({episode_key_, static_cast<uint64_t>(call_index)}), cost_, &result_);
+  planner_->Plan(init, DeriveKey({episode_key_, static_cast<uint64_t>(call_index)}), cost_, &result_);
   const int steps = config_.ExecutedBlocks() * config_.action_block;
   *actions = Eigen::Map<const Eigen::MatrixXf>(result_.plan.data(), a, steps);
   scaler_.Inverse(actions->data(), steps);

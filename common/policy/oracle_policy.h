@@ -1,5 +1,5 @@
-// OraclePolicy (oracle_mppi): MPPI over the true simulator, a reference upper
-// bound for the learned world model. Each candidate is simulated from the current
+// OraclePolicy (oracle_mppi, oracle_cem): MPPI or CEM over the true simulator, the
+// reference upper bounds for the learned world model's mppi and cem. Each candidate is simulated from the current
 // state for H*B env steps on a private Task clone; its cost is the task's
 // Distance() to the goal state after the last step (like the world-model cost,
 // intermediate steps are not scored). Initialisation is vanilla (0, sigma_pi).
@@ -8,7 +8,9 @@
 #include <memory>
 
 #include "common/planning/action_scaler.h"
-#include "common/planning/mppi/mppi_planner.h"
+#include "common/planning/method.h"
+#include "common/planning/planner.h"
+#include "common/planning/planner_config.h"
 #include "common/policy/policy.h"
 
 namespace prism {
@@ -31,18 +33,21 @@ class OracleCost final : public CostFunction {
 
 class OraclePolicy final : public Policy {
  public:
-  // `scaler` maps the planner's normalised actions to raw env actions (identity is fine).
-  static StatusOr<std::unique_ptr<OraclePolicy>> Create(const PlannerConfig& config, const Task& task, ActionScaler scaler);
+  // `method` is oracle_mppi or oracle_cem (anything else is an error); `scaler` maps the
+  // planner's normalised actions to raw env actions (identity is fine).
+  static StatusOr<std::unique_ptr<OraclePolicy>> Create(Method method, const PlannerConfig& config, const Task& task,
+                                                        ActionScaler scaler);
   int image_size() const override { return 0; }
   Status Begin(const EpisodeGoal& goal, uint64_t episode_key) override;
   Status Act(const Task& task, int call_index, Eigen::MatrixXf* actions, ActStats* stats) override;
 
  private:
-  OraclePolicy(const PlannerConfig& config, std::unique_ptr<Task> sim, ActionScaler scaler);
+  OraclePolicy(const PlannerConfig& config, std::unique_ptr<Task> sim, ActionScaler scaler,
+               std::unique_ptr<Planner> planner);
   PlannerConfig config_;
   ActionScaler scaler_;
   OracleCost cost_;
-  MppiPlanner planner_;
+  std::unique_ptr<Planner> planner_;
   TaskState goal_;
   uint64_t episode_key_ = 0;
   PlanResult result_;

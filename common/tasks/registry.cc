@@ -9,7 +9,7 @@ namespace {
 
 struct Entry {
   const char* name;
-  std::function<StatusOr<std::unique_ptr<Task>>()> make_task;
+  std::function<StatusOr<std::unique_ptr<Task>>(const nlohmann::json&)> make_task;
   std::function<std::unique_ptr<Expert>(const ExpertOptions&)> make_expert;
 };
 
@@ -29,9 +29,12 @@ Status UnknownTask(std::string_view name) {
 
 }  // namespace
 
-StatusOr<std::unique_ptr<Task>> MakeTask(std::string_view name) {
+StatusOr<std::unique_ptr<Task>> MakeTask(std::string_view name, const nlohmann::json& options) {
+  if (!options.is_object() && !options.is_null())
+    return InvalidArgument("task options for '" + std::string(name) + "' must be a JSON object, got " + options.dump());
+  const nlohmann::json opts = options.is_null() ? nlohmann::json::object() : options;
   for (const Entry& e : Registry())
-    if (name == e.name) return e.make_task();
+    if (name == e.name) return e.make_task(opts);
   return UnknownTask(name);
 }
 

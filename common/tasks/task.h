@@ -6,11 +6,14 @@
 //   * SetState(GetState()) followed by the same actions reproduces the same
 //     trajectory bit for bit (the state vector is the *full* simulator state).
 //   * Render() of the same state gives the same bytes.
-//   * Actions are raw env actions (not normalised), A values, clipped to the bounds.
+//   * Actions are raw env actions (not normalised), A values. Cube clips them to the
+//     bounds (its actuators' ctrlrange); PushT executes them unclipped by default,
+//     as the reference does, and clips with the task option "clip_actions".
 // A Task instance is not thread-safe; use one per thread (Clone() makes another).
 #pragma once
 
 #include <Eigen/Core>
+#include <nlohmann/json.hpp>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -30,7 +33,13 @@ class Task {
 
   virtual std::string_view name() const = 0;
   virtual int action_dim() const = 0;
-  // Per-dimension bounds of a raw env action; Step clips to them.
+  // The simulator options this instance runs with, every field resolved (defaults
+  // included): what datasets record in their "task_options" attribute, and what
+  // MakeTask(name(), options()) reproduces.
+  virtual nlohmann::json options() const { return nlohmann::json::object(); }
+
+  // Per-dimension bounds of a raw env action (the expert's and the planner's box;
+  // whether Step clips to them is the task's, see the header comment).
   virtual Eigen::VectorXf action_low() const = 0;
   virtual Eigen::VectorXf action_high() const = 0;
 
@@ -57,13 +66,20 @@ class Task {
   // The low-dimensional state stored in datasets (PushT: agent x, y, block x, y,
   // angle, agent vx, vy; Cube: see its header).
   virtual std::vector<float> ObservationState() const = 0;
+  // Where the manipulated object's position sits in ObservationState() (PushT: block x, y in
+  // pixels; Cube: cube x, y, z in metres), for dataset statistics such as the mean displacement.
+  virtual std::vector<int> ObjectPositionColumns() const = 0;
 
   // An independent instance with the same configuration (for another thread).
   virtual std::unique_ptr<Task> Clone() const = 0;
 };
 
-// Looks a task up by name ("pusht", "cube"). The error lists the valid names.
-StatusOr<std::unique_ptr<Task>> MakeTask(std::string_view name);
+// Looks a task up by name ("pusht", "cube") and builds it with `options` (a JSON
+// object; missing fields take their defaults, unknown ones are an error naming them;
+// PushT: {"friction": number >= 0, "clip_actions": bool}, Cube: none). The error for
+// an unknown task lists the valid names.
+StatusOr<std::unique_ptr<Task>> MakeTask(std::string_view name,
+                                         const nlohmann::json& options = nlohmann::json::object());
 std::vector<std::string> TaskNames();
 
 }  // namespace prism

@@ -8,10 +8,10 @@
 
 namespace prism {
 
-StatusOr<std::unique_ptr<Task>> NewPushTTask();
+StatusOr<std::unique_ptr<Task>> NewPushTTask(const nlohmann::json& options);
 std::unique_ptr<Expert> NewPushTExpert(const ExpertOptions& options);
 
-StatusOr<std::unique_ptr<Task>> NewCubeTask();
+StatusOr<std::unique_ptr<Task>> NewCubeTask(const nlohmann::json& options);
 std::unique_ptr<Expert> NewCubeExpert(const ExpertOptions& options);
 
 }  // namespace prism

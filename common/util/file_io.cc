@@ -1,11 +1,38 @@
 #include "common/util/file_io.h"
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 namespace prism {
+
+bool HashFile(const std::string& path, uint64_t* h) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::vector<char> buf(1 << 16);
+  while (in.read(buf.data(), static_cast<std::streamsize>(buf.size())) || in.gcount() > 0) {
+    for (std::streamsize i = 0; i < in.gcount(); ++i) {
+      *h ^= static_cast<unsigned char>(buf[static_cast<size_t>(i)]);
+      *h *= 1099511628211ull;
+    }
+  }
+  return true;
+}
+
+std::string Hex12(uint64_t h) {
+  char out[32];
+  std::snprintf(out, sizeof out, "%012llx", static_cast<unsigned long long>(h & 0xffffffffffffull));
+  return out;
+}
+
+StatusOr<std::string> FileDigest(const std::string& path) {
+  uint64_t h = kFnvOffset;
+  if (!HashFile(path, &h)) return NotFound("cannot open '" + path + "' to hash it");
+  return Hex12(h);
+}
 
 Status MakeParents(const std::string& path) {
   std::error_code ec;

@@ -26,6 +26,30 @@ for sig in INT KILL; do
   if [ $sig = INT ]; then [ ! -e "$tmp/big-$sig.h5.tmp" ] || { echo "SIGINT left the temporary file"; exit 1; }; fi
 done
 
+# Recipes: v1 is the old physics and pace, v2 the reference's pace with detours; both record what they set,
+# and v1 equals the same settings given flag by flag (the frames do not depend on how they were named).
+$prism collect --task pusht --episodes 6 --seed 2 --image-size 16 --recipe v1 --out "$tmp/v1.h5" --quiet --json > "$tmp/v1.json"
+$prism collect --task pusht --episodes 6 --seed 2 --image-size 16 --noise 0.2 --task-options '{"friction":1,"clip_actions":true}' \
+  --out "$tmp/v1flags.h5" --quiet --json > "$tmp/v1flags.json"
+$prism collect --task pusht --episodes 6 --seed 2 --image-size 16 --recipe v2 --out "$tmp/v2.h5" --quiet --json > "$tmp/v2.json"
+$prism data-info --data "$tmp/v1.h5" --data "$tmp/v2.h5" --json > "$tmp/info.json"
+python3 - "$tmp" <<'PY'
+import json, sys
+tmp = sys.argv[1]
+v1, v1f, v2 = (json.load(open(f"{tmp}/{n}.json")) for n in ("v1", "v1flags", "v2"))
+assert v1["frames"] == v1f["frames"], (v1, v1f)
+info = json.load(open(f"{tmp}/info.json"))
+a1, a2 = info[0]["attributes"], info[1]["attributes"]
+assert a1["recipe"] == "v1" and json.loads(a1["task_options"]) == {"friction": 1.0, "clip_actions": True}, a1
+assert a2["recipe"] == "v2" and a2["expert_pace"] == 0.6 and a2["detour_probability"] == 0.5, a2
+assert json.loads(a2["task_options"]) == {"friction": 0.0, "clip_actions": False}, a2
+assert info[1]["mean_episode_length"] > info[0]["mean_episode_length"], info  # the slower expert takes longer
+assert info[0]["displacement_pairs"] > 0 and info[0]["mean_displacement"] > 0
+PY
+if $prism collect --task pusht --episodes 1 --seed 0 --recipe v1 --noise 0.3 --out "$tmp/c.h5" 2> /dev/null; then
+  echo "--recipe with --noise accepted"; exit 1
+fi
+
 # Bad input is a clear error.
 if $prism collect --task cartpole --episodes 1 --seed 0 --out "$tmp/c.h5" 2> "$tmp/err"; then echo "unknown task accepted"; exit 1; fi
 grep -q "unknown task 'cartpole'" "$tmp/err" || { cat "$tmp/err"; exit 1; }

@@ -197,6 +197,33 @@ TEST(Evaluation, OracleSolvesThePointTaskAndRecordsAreThreadIndependent) {
   std::filesystem::remove(path);
 }
 
+TEST(Evaluation, OracleCemSolvesThePointTaskWithTheCemPlanner) {
+  const std::string path = WritePointDataset("prism_point_eval_cem.h5", 20, 11);
+  auto ds = EpisodeDataset::Open(path);
+  ASSERT_TRUE(ds.ok());
+  EvalOptions o;
+  o.task = "point";
+  o.planner.samples = 64;
+  o.planner.iterations = 10;
+  o.protocol.goal_offset = 5;
+  o.protocol.budget = 30;
+  o.episodes = 8;
+  o.seed = 2;
+  o.make_task = []() -> StatusOr<std::unique_ptr<Task>> { return std::unique_ptr<Task>(new PointTask()); };
+  o.method = Method::kOracleCem;
+  auto cem = RunEvaluation(o, **ds, ModelBundle{});
+  ASSERT_TRUE(cem.ok()) << cem.status().ToString();
+  EXPECT_GE(cem->success_rate, 0.75) << cem->ToJson().dump();
+  o.method = Method::kOracleMppi;
+  auto mppi = RunEvaluation(o, **ds, ModelBundle{});
+  ASSERT_TRUE(mppi.ok());
+  // Same pairs, same noise keys, another update rule: the trajectories differ.
+  bool differ = false;
+  for (int i = 0; i < o.episodes; ++i) differ |= cem->records[i].final_distance != mppi->records[i].final_distance;
+  EXPECT_TRUE(differ);
+  std::filesystem::remove(path);
+}
+
 TEST(Evaluation, WorldModelMethodsNeedModels) {
   const std::string path = WritePointDataset("prism_point_nomodels.h5", 5, 1);
   auto ds = EpisodeDataset::Open(path);

@@ -42,6 +42,7 @@ class PointTask final : public Task {
   bool IsSuccess(const TaskState& g) const override { return Distance(g) < 0.05; }
   double Distance(const TaskState& g) const override { return std::hypot(x_ - g[0], y_ - g[1]); }
   std::vector<float> ObservationState() const override { return {float(x_), float(y_)}; }
+  std::vector<int> ObjectPositionColumns() const override { return {0, 1}; }
   std::unique_ptr<Task> Clone() const override { return std::make_unique<PointTask>(*this); }
 
  private:

@@ -21,7 +21,7 @@ json Row(const std::string& task, const std::string& method, int K, double s, in
   json r = {{"task", task}, {"method", method}, {"seed", seed}, {"episode", episode}, {"success", ok},
             {"plan_calls", 2}, {"ms_per_plan", 10.0}, {"record", {{"prior_ms_per_plan", prior_ms}}}};
   r["K"] = method == "bc" ? json(nullptr) : json(K);
-  r["s"] = (method == "mppi" || method == "cem" || method == "bc" || method == "oracle_mppi") ? json(nullptr) : json(s);
+  r["s"] = (method == "mppi" || method == "cem" || method == "bc" || method == "oracle_mppi" || method == "oracle_cem") ? json(nullptr) : json(s);
   return r;
 }
 

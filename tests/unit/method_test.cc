@@ -6,7 +6,7 @@ namespace prism {
 namespace {
 
 TEST(Method, NamesRoundTrip) {
-  const std::vector<std::string> expected = {"bc", "mppi", "mppi_warm", "prism_mppi", "prism_cem", "cem", "oracle_mppi"};
+  const std::vector<std::string> expected = {"bc", "mppi", "mppi_warm", "prism_mppi", "prism_cem", "cem", "oracle_mppi", "oracle_cem"};
   ASSERT_EQ(AllMethods().size(), expected.size());
   for (size_t i = 0; i < expected.size(); ++i) {
     EXPECT_EQ(MethodName(AllMethods()[i]), expected[i]);
@@ -37,6 +37,11 @@ TEST(Method, Properties) {
   EXPECT_FALSE(MethodUsesPrior(Method::kCem));
   EXPECT_FALSE(MethodUsesSamples(Method::kBc));
   EXPECT_FALSE(MethodUsesWorldModel(Method::kOracleMppi));
+  EXPECT_FALSE(MethodUsesWorldModel(Method::kOracleCem));
+  EXPECT_TRUE(MethodIsOracle(Method::kOracleCem));
+  EXPECT_FALSE(MethodIsOracle(Method::kCem));
+  EXPECT_EQ(MethodOptimizer(Method::kOracleCem), Optimizer::kCem);
+  EXPECT_EQ(MethodInitMode(Method::kOracleCem), InitMode::kNone);
 }
 
 }  // namespace

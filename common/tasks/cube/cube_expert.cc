@@ -48,12 +48,19 @@ void Toward(const CubeTask& task, const Eigen::Vector3d& goal, double yaw, doubl
 
 }  // namespace
 
-void CubeExpert::Begin(const Task& /*task*/, uint64_t seed) {
+void CubeExpert::DrawTarget(int k) {
   float u[2];
-  FillUniform(DeriveKey({kTargetStream, seed}), u, 2);
+  FillUniform(k == 0 ? DeriveKey({kTargetStream, seed_}) : DeriveKey({kTargetStream, seed_, static_cast<uint64_t>(k)}), u, 2);
   target_ = Eigen::Vector3d(kTargetLow.x() + u[0] * (kTargetHigh.x() - kTargetLow.x()),
                             kTargetLow.y() + u[1] * (kTargetHigh.y() - kTargetLow.y()), CubeModel::kHalfCube);
+}
+
+void CubeExpert::Begin(const Task& /*task*/, uint64_t seed) {
+  seed_ = seed;
+  placements_ = 0;
+  DrawTarget(0);
   noise_key_ = DeriveKey({kNoiseStream, seed});
+  noise_ = options_.EpisodeNoise(seed);
   step_ = 0;
   Enter(Phase::kApproach);
 }
@@ -65,7 +72,9 @@ void CubeExpert::Enter(Phase p) {
 
 bool CubeExpert::Succeeded(const Task& task) const {
   const auto* cube = dynamic_cast<const CubeTask*>(&task);
-  return cube != nullptr && (cube->CubePosition() - target_).norm() < CubeTask::kSuccessRadius;
+  if (cube == nullptr) return false;
+  // Continuing episodes end mid-way to a later target: one placement is the expert's success.
+  return (options_.continue_after_goal && placements_ > 0) || (cube->CubePosition() - target_).norm() < CubeTask::kSuccessRadius;
 }
 
 void CubeExpert::Plan(const CubeTask& task, float* action) {
@@ -138,7 +147,14 @@ void CubeExpert::Plan(const CubeTask& task, float* action) {
              action);
       if (ee.z() > target_.z() + kHoverHeight - 0.02) {
         // Placed well enough? Otherwise pick it up again.
-        Enter((cube - target_).norm() < 0.5 * CubeTask::kSuccessRadius ? Phase::kDone : Phase::kApproach);
+        const bool placed = (cube - target_).norm() < 0.5 * CubeTask::kSuccessRadius;
+        if (placed && options_.continue_after_goal) {
+          DrawTarget(++placements_);
+          Enter(Phase::kApproach);
+        } else {
+          if (placed) ++placements_;
+          Enter(placed ? Phase::kDone : Phase::kApproach);
+        }
       }
       return;
     case Phase::kDone:
@@ -159,11 +175,11 @@ bool CubeExpert::Act(const Task& task, float* action) {
     ++step_;
     return false;
   }
-  if (options_.action_noise > 0.0) {
+  if (noise_ > 0.0) {
     float noise[CubeTask::kActionDim];
     FillStandardNormal(DeriveKey({noise_key_, static_cast<uint64_t>(step_)}), noise, CubeTask::kActionDim, &scratch_);
     for (int i = 0; i < CubeTask::kActionDim; ++i)
-      action[i] = std::clamp(action[i] + static_cast<float>(options_.action_noise) * noise[i], -1.0f, 1.0f);
+      action[i] = std::clamp(action[i] + static_cast<float>(noise_) * noise[i], -1.0f, 1.0f);
   }
   ++step_;
   return true;

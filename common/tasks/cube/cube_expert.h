@@ -10,11 +10,13 @@
 //   lift      straight up; if the cube did not come along, back to approach
 //   carry     above the target (aiming the cube, not the ee, at it)
 //   place     down to the table; release: open for a few steps
-//   retreat   straight up, gripper open; then done
+//   retreat   straight up, gripper open; then done (with ExpertOptions::continue_after_goal:
+//             a new target is drawn from (seed, placement count) and the expert starts over)
 // Actions steer the task's *commanded* pose (no integral wind-up from tracking lag),
 // phase changes use the measured pose. Gaussian noise of std options.action_noise (in
 // the normalised [-1, 1] action units) is added to every component, then clipped; the
-// noise of step t is drawn from (seed, t), so an episode is a pure function of its seed.
+// noise of step t is drawn from (seed, t), so an episode is a pure function of its seed
+// (ExpertOptions::action_noise_max: the episode's std is drawn from the seed).
 //
 // Act() returns false (and writes a hold action: no motion, gripper open, no noise) once
 // the cube is placed and the ee has retreated; callers that want fixed-length episodes
@@ -40,6 +42,7 @@ class CubeExpert final : public Expert {
 
   void Begin(const Task& task, uint64_t seed) override;
   bool Act(const Task& task, float* action) override;
+  // The cube is at the current target; with continue_after_goal, also any earlier placement.
   bool Succeeded(const Task& task) const override;
   // The target cube centre x, y, z (m).
   std::vector<double> GoalVector() const override { return {target_.x(), target_.y(), target_.z()}; }
@@ -47,6 +50,7 @@ class CubeExpert final : public Expert {
   enum class Phase { kApproach, kDescend, kClose, kLift, kCarry, kPlace, kRelease, kRetreat, kDone };
   Phase phase() const { return phase_; }
   const Eigen::Vector3d& target() const { return target_; }
+  int placements() const { return placements_; }  // targets reached so far this episode
 
  private:
   void Enter(Phase p);
@@ -55,7 +59,13 @@ class CubeExpert final : public Expert {
 
   ExpertOptions options_;
   Eigen::Vector3d target_ = Eigen::Vector3d::Zero();
+  // Draws target k of the episode (k = 0: the first) from the seed.
+  void DrawTarget(int k);
+
   uint64_t noise_key_ = 0;
+  uint64_t seed_ = 0;
+  double noise_ = 0;     // this episode's noise std
+  int placements_ = 0;
   int step_ = 0;
   Phase phase_ = Phase::kDone;
   int phase_steps_ = 0;  // steps spent in the current phase

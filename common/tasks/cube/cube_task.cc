@@ -245,7 +245,9 @@ std::unique_ptr<Task> CubeTask::Clone() const {
   return copy;
 }
 
-StatusOr<std::unique_ptr<Task>> NewCubeTask() {
+StatusOr<std::unique_ptr<Task>> NewCubeTask(const nlohmann::json& options) {
+  if (!options.empty())
+    return InvalidArgument("cube takes no task options, got " + options.dump());
   PRISM_ASSIGN_OR_RETURN(std::unique_ptr<CubeTask> task, CubeTask::Create());
   return std::unique_ptr<Task>(std::move(task));
 }

@@ -82,6 +82,7 @@ class CubeTask final : public Task {
   bool IsSuccess(const TaskState& goal) const override;
   double Distance(const TaskState& goal) const override;
   std::vector<float> ObservationState() const override;
+  std::vector<int> ObjectPositionColumns() const override { return {5, 6, 7}; }  // cube x, y, z
   std::unique_ptr<Task> Clone() const override;
 
   int StateSize() const;

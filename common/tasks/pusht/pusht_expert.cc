@@ -46,16 +46,21 @@ constexpr double kOrbitStep = 45.0;    // px of arc per approach step when circl
 constexpr double kMinCoord = 12.0, kMaxCoord = kWorldSize - 12.0;  // keep the agent in view
 
 // The pose error the expert minimises: each term in units of its success threshold.
-double PoseError(const TaskState& s) {
-  return std::hypot(s[kBlockX] - kGoalPose.x, s[kBlockY] - kGoalPose.y) / kSuccessDistance +
-         std::abs(WrapAngle(s[kBlockAngle] - kGoalPose.angle)) / kSuccessAngle;
+double PoseError(const TaskState& s, const BlockPose& goal) {
+  return std::hypot(s[kBlockX] - goal.x, s[kBlockY] - goal.y) / kSuccessDistance +
+         std::abs(WrapAngle(s[kBlockAngle] - goal.angle)) / kSuccessAngle;
 }
 
 // Goal reached with a margin, so that a planned success survives small differences in execution.
-bool ReachedWithMargin(const TaskState& s) {
-  return std::hypot(s[kBlockX] - kGoalPose.x, s[kBlockY] - kGoalPose.y) < 0.7 * kSuccessDistance &&
-         std::abs(WrapAngle(s[kBlockAngle] - kGoalPose.angle)) < 0.7 * kSuccessAngle;
+bool ReachedWithMargin(const TaskState& s, const BlockPose& goal, double margin = 0.7) {
+  return std::hypot(s[kBlockX] - goal.x, s[kBlockY] - goal.y) < margin * kSuccessDistance &&
+         std::abs(WrapAngle(s[kBlockAngle] - goal.angle)) < margin * kSuccessAngle;
 }
+
+// Detour poses: the bar's midpoint in [130, 382]^2 keeps the whole T (120 px long) off the walls.
+constexpr double kDetourLow = 130.0, kDetourHigh = 382.0;
+constexpr double kDetourMargin = 2.0;   // a detour pose counts as reached at twice the success thresholds
+constexpr int kMaxDetourSteps = 150;    // then the expert heads for the goal anyway
 
 BlockPose PoseOf(const TaskState& s) { return {s[kBlockX], s[kBlockY], s[kBlockAngle]}; }
 
@@ -121,12 +126,12 @@ const AgentModel& Model() {
 }
 
 // The action that heads the agent at (ax, ay) with velocity (vx, vy) to a stop at (wx, wy).
-void ActionTowards(double ax, double ay, double vx, double vy, double wx, double wy, float* action) {
+void ActionTowards(double ax, double ay, double vx, double vy, double wx, double wy, double max_norm, float* action) {
   const AgentModel& m = Model();
   double dx = (m.c_x * ax + m.c_v * vx + m.c_w * wx - ax) / kActionScale;
   double dy = (m.c_x * ay + m.c_v * vy + m.c_w * wy - ay) / kActionScale;
   const double norm = std::hypot(dx, dy);
-  if (norm > 1.0) dx /= norm, dy /= norm;  // saturate keeping the direction
+  if (norm > max_norm) dx *= max_norm / norm, dy *= max_norm / norm;  // saturate keeping the direction
   action[0] = static_cast<float>(dx);
   action[1] = static_cast<float>(dy);
 }
@@ -136,6 +141,19 @@ void ActionTowards(double ax, double ay, double vx, double vy, double wx, double
 void PushTExpert::Begin(const Task& task, uint64_t seed) {
   sim_ = task.Clone();
   noise_key_ = DeriveKey({kNoiseStream, seed});
+  noise_ = options_.EpisodeNoise(seed);
+  goal_ = kGoalPose;
+  detour_ = false;
+  detour_steps_ = 0;
+  if (options_.detour_probability > 0) {
+    float u[4];
+    FillUniform(DeriveKey({kNoiseStream, seed, 0xDE7u}), u, 4);
+    if (u[0] < options_.detour_probability) {
+      detour_ = true;
+      goal_ = {kDetourLow + (kDetourHigh - kDetourLow) * u[1], kDetourLow + (kDetourHigh - kDetourLow) * u[2],
+               -std::numbers::pi + 2 * std::numbers::pi * u[3]};
+    }
+  }
   step_ = 0;
   mode_ = Mode::kPlan;
   plan_ = Push{};
@@ -151,8 +169,8 @@ double PushTExpert::Rollout(const TaskState& start, double dir_x, double dir_y, 
   for (int k = 1; k <= kMaxPushSteps; ++k) {
     sim_->Step(action);
     const TaskState s = sim_->GetState();
-    const bool reached = ReachedWithMargin(s);
-    const double score = (reached ? kReachedScore : PoseError(s)) + kStepCost * k;
+    const bool reached = detour_ ? ReachedWithMargin(s, goal_, kDetourMargin) : ReachedWithMargin(s, goal_);
+    const double score = (reached ? kReachedScore : PoseError(s, goal_)) + kStepCost * k;
     if (score < best) best = score, *best_steps = k;
     if (reached || score > best + 2.0) break;  // done, or pushing the wrong way
   }
@@ -169,7 +187,7 @@ int PushTExpert::SimulateApproach(const TaskState& s, const Push& target, TaskSt
       return steps;
     }
     float action[2];
-    ActionTowards(now[kAgentX], now[kAgentY], now[kAgentVx], now[kAgentVy], wx, wy, action);
+    ActionTowards(now[kAgentX], now[kAgentY], now[kAgentVx], now[kAgentVy], wx, wy, options_.pace, action);
     sim_->Step(action);
     now = sim_->GetState();
     if (Disturbed(PoseOf(s), PoseOf(now))) return -1;
@@ -202,7 +220,8 @@ bool PushTExpert::Plan(const TaskState& s) {
     for (double turn : kTurns) {
       target.dir_x = -(std::cos(turn) * target.normal_x - std::sin(turn) * target.normal_y);
       target.dir_y = -(std::sin(turn) * target.normal_x + std::cos(turn) * target.normal_y);
-      for (double speed : kSpeeds) {
+      for (double base_speed : kSpeeds) {
+        const double speed = base_speed * options_.pace;
         int steps = 0;
         const double score = Rollout(arrival, target.dir_x, target.dir_y, speed, &steps) + kStepCost * approach_steps;
         if (score < best) {
@@ -218,7 +237,8 @@ bool PushTExpert::Plan(const TaskState& s) {
     for (double turn : {-0.3, 0.0, 0.3}) {
       const double dx = std::cos(turn) * plan_.dir_x - std::sin(turn) * plan_.dir_y;
       const double dy = std::sin(turn) * plan_.dir_x + std::cos(turn) * plan_.dir_y;
-      for (double speed : kSpeeds) {
+      for (double base_speed : kSpeeds) {
+        const double speed = base_speed * options_.pace;
         int steps = 0;
         const double score = Rollout(s, dx, dy, speed, &steps);
         if (score < best) {
@@ -276,7 +296,15 @@ bool PushTExpert::ApproachWaypoint(const TaskState& s, const Push& target, doubl
 bool PushTExpert::Act(const Task& task, float* action) {
   action[0] = action[1] = 0.0f;
   const TaskState s = task.GetState();
-  if (s.size() != kStateSize || BlockPoseReached(s)) return false;
+  if (s.size() != kStateSize) return false;
+  if (detour_ && (ReachedWithMargin(s, goal_, kDetourMargin) || detour_steps_ >= kMaxDetourSteps)) {
+    detour_ = false;  // the intermediate pose is done: on to the goal
+    goal_ = kGoalPose;
+    mode_ = Mode::kPlan;
+    plan_ = Push{};
+  }
+  if (!detour_ && BlockPoseReached(s)) return false;
+  if (detour_) ++detour_steps_;
   if (!sim_) sim_ = task.Clone();
 
   bool chosen = false;
@@ -291,7 +319,7 @@ bool PushTExpert::Act(const Task& task, float* action) {
           const double r = std::max(1e-9, std::hypot(s[kAgentX] - cx, s[kAgentY] - cy));
           const double wx = std::clamp(s[kAgentX] + 30.0 * (s[kAgentX] - cx) / r, kMinCoord, kMaxCoord);
           const double wy = std::clamp(s[kAgentY] + 30.0 * (s[kAgentY] - cy) / r, kMinCoord, kMaxCoord);
-          ActionTowards(s[kAgentX], s[kAgentY], s[kAgentVx], s[kAgentVy], wx, wy, action);
+          ActionTowards(s[kAgentX], s[kAgentY], s[kAgentVx], s[kAgentVy], wx, wy, options_.pace, action);
           chosen = true;
           break;
         }
@@ -306,7 +334,7 @@ bool PushTExpert::Act(const Task& task, float* action) {
           mode_ = Mode::kPush;
           mode_steps_ = 0;
         } else {
-          ActionTowards(s[kAgentX], s[kAgentY], s[kAgentVx], s[kAgentVy], wx, wy, action);
+          ActionTowards(s[kAgentX], s[kAgentY], s[kAgentVx], s[kAgentVy], wx, wy, options_.pace, action);
           ++mode_steps_;
           chosen = true;
         }
@@ -325,10 +353,10 @@ bool PushTExpert::Act(const Task& task, float* action) {
     }
   }
 
-  if (options_.action_noise > 0) {
+  if (noise_ > 0) {
     float z[2];
     FillStandardNormal(DeriveKey({noise_key_, step_}), z, 2, &scratch_);
-    for (int i = 0; i < 2; ++i) action[i] += static_cast<float>(options_.action_noise) * z[i];
+    for (int i = 0; i < 2; ++i) action[i] += static_cast<float>(noise_) * z[i];
   }
   for (int i = 0; i < 2; ++i) action[i] = std::clamp(action[i], -1.0f, 1.0f);
   ++step_;

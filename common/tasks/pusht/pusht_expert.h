@@ -16,7 +16,15 @@
 // execution replays the simulation exactly; with noise, deciding again after
 // every push (or as soon as an approach disturbs the block) absorbs the drift.
 //
-// Act() returns false once the block-pose test (pusht::BlockPoseReached) holds.
+// Pace (ExpertOptions::pace) scales the push speeds and the approach's top speed, so
+// an episode takes about 1/pace as many steps (the reference's episodes are ~2.5x as
+// long as ours at pace 1). With ExpertOptions::detour_probability, a seeded share of
+// the episodes first pushes the block to a random intermediate pose in [130, 382]^2
+// with any angle (reached at twice the success thresholds, or given up after 150
+// steps), then to the goal, so the block's poses cover the workspace.
+//
+// Act() returns false once the block-pose test (pusht::BlockPoseReached) holds (after
+// the detour, if any).
 // With ExpertOptions::action_noise > 0, Gaussian noise of that std (drawn from
 // the Begin() seed and the step index) is added to every action before clipping.
 #pragma once
@@ -71,6 +79,10 @@ class PushTExpert final : public Expert {
   ExpertOptions options_;
   std::unique_ptr<Task> sim_;  // private rollout copy of the task
   uint64_t noise_key_ = 0;
+  double noise_ = 0;                  // this episode's action-noise std
+  pusht::BlockPose goal_ = pusht::kGoalPose;  // the pose being pushed to: a detour pose, then the goal
+  bool detour_ = false;
+  int detour_steps_ = 0;
   uint64_t step_ = 0;
   Mode mode_ = Mode::kPlan;
   Push plan_;

@@ -91,7 +91,7 @@ struct World {
   b2Body* block = nullptr;
   b2Body* agent = nullptr;
 
-  World(const BlockPose& pose, double ax, double ay) {
+  World(const BlockPose& pose, double ax, double ay, double friction) {
     world.SetAllowSleeping(false);
     // Continuous collision (Box2D's default) stays on: when the unstoppable
     // kinematic agent squeezes the block against a wall, time-of-impact
@@ -135,7 +135,7 @@ struct World {
       b2FixtureDef fd;
       fd.shape = shape;
       fd.density = 1.0f;  // replaced by SetMassData below
-      fd.friction = static_cast<float>(kFriction);
+      fd.friction = static_cast<float>(friction);
       block->CreateFixture(&fd);
     }
     // The reference's mass properties, not Box2D's area-weighted ones: mass 1,
@@ -156,7 +156,7 @@ struct World {
     disc.m_radius = ToMetres(kAgentRadius);
     b2FixtureDef fd;
     fd.shape = &disc;
-    fd.friction = static_cast<float>(kFriction);
+    fd.friction = static_cast<float>(friction);
     agent->CreateFixture(&fd);
   }
 };
@@ -180,7 +180,25 @@ struct PushTTask::Physics {
 
 void PushTTask::PhysicsDeleter::operator()(Physics* p) const { delete p; }
 
-PushTTask::PushTTask() {
+StatusOr<PushTOptions> PushTOptions::FromJson(const nlohmann::json& j) {
+  PushTOptions o;
+  if (!j.is_object()) return InvalidArgument("pusht task options must be a JSON object, got " + j.dump());
+  for (const auto& [key, value] : j.items()) {
+    if (key == "friction") {
+      if (!value.is_number() || !std::isfinite(value.get<double>()) || value.get<double>() < 0)
+        return InvalidArgument("pusht task option 'friction' must be a finite number >= 0, got " + value.dump());
+      o.friction = value.get<double>();
+    } else if (key == "clip_actions") {
+      if (!value.is_boolean()) return InvalidArgument("pusht task option 'clip_actions' must be true or false, got " + value.dump());
+      o.clip_actions = value.get<bool>();
+    } else {
+      return InvalidArgument("unknown pusht task option '" + key + "' (valid: friction, clip_actions)");
+    }
+  }
+  return o;
+}
+
+PushTTask::PushTTask(const PushTOptions& options) : options_(options) {
   state_[kAgentX] = 256.0;
   state_[kAgentY] = 400.0;
   state_[kBlockX] = 256.0;
@@ -219,7 +237,10 @@ Status PushTTask::SetState(const TaskState& state) {
 
 void PushTTask::Step(const float* action) {
   double a[2];
-  for (int i = 0; i < 2; ++i) a[i] = std::isfinite(action[i]) ? std::clamp(static_cast<double>(action[i]), -1.0, 1.0) : 0.0;
+  for (int i = 0; i < 2; ++i) {
+    a[i] = std::isfinite(action[i]) ? static_cast<double>(action[i]) : 0.0;
+    if (options_.clip_actions) a[i] = std::clamp(a[i], -1.0, 1.0);
+  }
   const double tx = state_[kAgentX] + kActionScale * a[0];
   const double ty = state_[kAgentY] + kActionScale * a[1];
 
@@ -250,7 +271,7 @@ void PushTTask::Step(const float* action) {
 
   // A fresh world per env step: the step is a pure function of the state vector.
   if (!physics_) physics_.reset(new Physics);
-  World* world = &physics_->world.emplace(pose, px[0], py[0]);
+  World* world = &physics_->world.emplace(pose, px[0], py[0], options_.friction);
   const b2Vec2 zero(0.0f, 0.0f);
   for (int k = 0; k < kSubsteps; ++k) {
     if (k > 0) world->agent->SetTransform(b2Vec2(ToMetres(px[k]), ToMetres(py[k])), 0.0f);
@@ -291,7 +312,7 @@ std::vector<float> PushTTask::ObservationState() const {
 }
 
 std::unique_ptr<Task> PushTTask::Clone() const {
-  auto copy = std::make_unique<PushTTask>();
+  auto copy = std::make_unique<PushTTask>(options_);
   copy->state_ = state_;
   return copy;
 }
@@ -365,6 +386,9 @@ Status PushTTask::Draw(int size, const BlockPose* goal, Image* out) const {
   return Status::Ok();
 }
 
-StatusOr<std::unique_ptr<Task>> NewPushTTask() { return std::unique_ptr<Task>(std::make_unique<PushTTask>()); }
+StatusOr<std::unique_ptr<Task>> NewPushTTask(const nlohmann::json& options) {
+  PRISM_ASSIGN_OR_RETURN(PushTOptions o, PushTOptions::FromJson(options));
+  return std::unique_ptr<Task>(std::make_unique<PushTTask>(o));
+}
 
 }  // namespace prism

@@ -66,7 +66,13 @@ constexpr double kStemHalfWidth = 15.0, kStemBottom = 120.0;
 constexpr double kCogY = 45.0;                  // (0, 15) and (0, 75) averaged
 constexpr double kBlockMass = 1.0;
 constexpr double kBlockInertia = 3000.0;        // about the centre of gravity, px^2 (the reference's value)
-constexpr double kFriction = 1.0;               // agent and block; walls have none (the reference sets none)
+// Agent-block contact friction. The reference writes `body.friction = 1` on pymunk
+// *Bodies*, which have no friction (friction is a pymunk *Shape* property, default
+// 0), so the reference's contacts are frictionless: the default is 0. Datasets
+// collected before 2026-12-15 (the "-v1" sets) used 1 (task option "friction").
+// Walls have none in either (the reference sets none).
+constexpr double kFriction = 0.0;
+constexpr double kFrictionV1 = 1.0;
 
 // The fixed goal pose of the expert and of the debug overlay.
 struct BlockPose {
@@ -97,11 +103,25 @@ double DistanceToBlock(const BlockPose& pose, double x, double y);
 
 }  // namespace pusht
 
+// Simulator options (MakeTask("pusht", {"friction": .., "clip_actions": ..})).
+struct PushTOptions {
+  double friction = pusht::kFriction;  // agent and block fixtures
+  // false (the reference): target = position + 100 * action with the action as given,
+  // so |a| > 1 moves the agent further; true: clip each component to [-1, 1] first
+  // (what the -v1 datasets were collected with).
+  bool clip_actions = false;
+  // Parses {"friction": number >= 0, "clip_actions": bool}; missing fields keep their
+  // defaults; an unknown field or a wrong type is an error naming it.
+  static StatusOr<PushTOptions> FromJson(const nlohmann::json& j);
+  nlohmann::json ToJson() const { return {{"friction", friction}, {"clip_actions", clip_actions}}; }
+};
+
 class PushTTask final : public Task {
  public:
-  PushTTask();
+  explicit PushTTask(const PushTOptions& options = {});
 
   std::string_view name() const override { return "pusht"; }
+  nlohmann::json options() const override { return options_.ToJson(); }
   int action_dim() const override { return 2; }
   Eigen::VectorXf action_low() const override { return Eigen::VectorXf::Constant(2, -1.0f); }
   Eigen::VectorXf action_high() const override { return Eigen::VectorXf::Constant(2, 1.0f); }
@@ -113,12 +133,14 @@ class PushTTask final : public Task {
   TaskState GetState() const override { return TaskState(state_.begin(), state_.end()); }
   // Needs kStateSize finite values; the angle is taken as given (not wrapped).
   Status SetState(const TaskState& state) override;
-  // Non-finite action components count as 0; the rest are clipped to [-1, 1].
+  // Non-finite action components count as 0; the rest are used as given, or
+  // clipped to [-1, 1] with PushTOptions::clip_actions.
   void Step(const float* action) override;
   Status Render(int size, Image* out) override;
   bool IsSuccess(const TaskState& goal) const override;
   double Distance(const TaskState& goal) const override;
   std::vector<float> ObservationState() const override;
+  std::vector<int> ObjectPositionColumns() const override { return {pusht::kBlockX, pusht::kBlockY}; }
   std::unique_ptr<Task> Clone() const override;
 
   // Render() plus the goal pose's T outline in green (debugging and docs only;
@@ -131,6 +153,7 @@ class PushTTask final : public Task {
   // Draws the scene (and optionally a goal outline) at size x size.
   Status Draw(int size, const pusht::BlockPose* goal, Image* out) const;
 
+  PushTOptions options_;
   std::array<double, pusht::kStateSize> state_{};
   // Storage for the per-step Box2D world (rebuilt from state_ at every Step;
   // never state). Kept to reuse its ~100 KB between steps.

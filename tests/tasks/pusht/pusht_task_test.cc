@@ -160,8 +160,29 @@ TEST(PushT, WallsStopTheBlock) {
   for (const auto& v : BlockOutline(task.block_pose())) EXPECT_GT(v[0], 6.0);
 }
 
-TEST(PushT, StepClipsActionsAndIgnoresNonFinite) {
+TEST(PushT, StepExecutesActionsUnclippedByDefaultAndIgnoresNonFinite) {
+  // The reference clips nothing: target = position + 100 * action for any action.
   PushTTask a, b;
+  a.Reset(11);
+  b.Reset(11);
+  const float big[2] = {5.0f, -7.0f}, unit[2] = {1.0f, -1.0f};
+  a.Step(big);
+  b.Step(unit);
+  EXPECT_NE(a.GetState(), b.GetState());
+  EXPECT_GT(a.GetState()[kAgentX] - b.GetState()[kAgentX], 1.0);  // 5 > 1: further to the right
+  const float nan[2] = {std::numeric_limits<float>::quiet_NaN(), 0.5f}, zero_x[2] = {0.0f, 0.5f};
+  PushTTask c, d;
+  c.Reset(12);
+  d.Reset(12);
+  c.Step(nan);
+  d.Step(zero_x);
+  EXPECT_EQ(c.GetState(), d.GetState());
+}
+
+TEST(PushT, ClipActionsOptionClipsToTheUnitBox) {
+  PushTOptions o;
+  o.clip_actions = true;
+  PushTTask a(o), b(o);
   a.Reset(11);
   b.Reset(11);
   const float big[2] = {5.0f, -7.0f}, unit[2] = {1.0f, -1.0f};
@@ -172,6 +193,45 @@ TEST(PushT, StepClipsActionsAndIgnoresNonFinite) {
   a.Step(nan);
   b.Step(zero_x);
   EXPECT_EQ(a.GetState(), b.GetState());
+}
+
+TEST(PushT, OptionsParseRoundTripAndSurviveClone) {
+  auto t = MakeTask("pusht", {{"friction", 1.0}, {"clip_actions", true}});
+  ASSERT_TRUE(t.ok()) << t.status().ToString();
+  EXPECT_EQ((*t)->options(), (nlohmann::json{{"friction", 1.0}, {"clip_actions", true}}));
+  EXPECT_EQ((*t)->Clone()->options(), (*t)->options());
+  auto def = MakeTask("pusht");
+  ASSERT_TRUE(def.ok());
+  EXPECT_EQ((*def)->options(), (nlohmann::json{{"friction", 0.0}, {"clip_actions", false}}));  // the reference's
+  auto unknown = MakeTask("pusht", {{"frition", 1.0}});
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.status().message().find("frition"), std::string::npos);
+  EXPECT_FALSE(MakeTask("pusht", {{"friction", -1.0}}).ok());
+  EXPECT_FALSE(MakeTask("pusht", {{"friction", "high"}}).ok());
+  EXPECT_FALSE(MakeTask("pusht", {{"clip_actions", 1}}).ok());
+  EXPECT_FALSE(MakeTask("pusht", nlohmann::json::array()).ok());
+  EXPECT_FALSE(MakeTask("cube", {{"friction", 1.0}}).ok());
+}
+
+TEST(PushT, ContactFrictionChangesAnObliquePush) {
+  // The agent sweeps along the bar's top edge while pressing into it: with friction the
+  // tangential motion drags the block along, without it only the normal push acts.
+  TaskState s(kStateSize, 0.0);
+  s[kBlockX] = 256, s[kBlockY] = 256, s[kBlockAngle] = 0;
+  s[kAgentX] = 200, s[kAgentY] = 256 - kAgentRadius - 3;
+  PushTOptions with;
+  with.friction = 1.0;
+  PushTTask f1(with), f0;
+  ASSERT_TRUE(f1.SetState(s).ok());
+  ASSERT_TRUE(f0.SetState(s).ok());
+  const float push[2] = {0.6f, 0.3f};
+  for (int i = 0; i < 5; ++i) {
+    f1.Step(push);
+    f0.Step(push);
+  }
+  const double dx1 = f1.GetState()[kBlockX] - 256, dx0 = f0.GetState()[kBlockX] - 256;
+  EXPECT_GT(std::abs(f0.GetState()[kBlockY] - 256), 1.0);  // pushed down in both
+  EXPECT_GT(dx1, dx0 + 1.0) << "friction 1 drags the block along x more than friction 0";
 }
 
 TEST(PushT, SetStateRejectsBadVectorsAndKeepsTheState) {

@@ -1,0 +1,116 @@
+#!/usr/bin/env bash
+# The two-stage world-model pipeline end to end on a tiny PushT set:
+#   * train-wm with --max-frames-in-memory (chunked epochs) trains, and a run stopped after
+#     epoch 1 and continued with --resume gives the same weights as an uninterrupted one;
+#   * train-predictor (stage 2 on cached latents) is bit-reproducible at one thread, reuses its
+#     latent cache, resumes bit-identically, leaves the encoder's tensors untouched, and a file it
+#     writes loads in the Eigen engine (prism eval runs with it);
+#   * planner-data records the planner's executed steps as a dataset whose episode count, lengths
+#     and success agree with prism eval on the same pairs and seed.
+set -euo pipefail
+prism="$1"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+cfg='{"encoder_channels":[8,16]}'
+$prism collect --task pusht --episodes 16 --seed 3 --image-size 16 --pace 0.6 --detour-probability 0.5 --noise 0.1 --noise-max 0.4 \
+  --out "$tmp/train.h5" --quiet --json > "$tmp/collect.json"
+common=(--task pusht --data "$tmp/train.h5" --config "$cfg" --epochs 2 --steps-per-epoch 3 --batch 4 --warmup 2 --threads 1
+        --max-frames-in-memory 600 --quiet --json)
+$prism train-wm "${common[@]}" --out "$tmp/full/wm.safetensors" > "$tmp/full.json"
+# Stopped after its first epoch (checkpointed), then resumed.
+$prism train-wm "${common[@]}" --out "$tmp/kill/wm.safetensors" --stop-after-epochs 1 > "$tmp/stopped.json"
+$prism train-wm "${common[@]}" --out "$tmp/kill/wm.safetensors" --resume > "$tmp/resumed.json"
+python3 - "$tmp" <<'PY'
+import json, sys
+tmp = sys.argv[1]
+j = json.load(open(tmp + "/full.json"))
+assert j["chunked"] is True, j
+assert all(e["train_windows_this_epoch"] < j["train_windows"] for e in j["epochs"]), "chunked epochs should see a subset"
+st = json.load(open(tmp + "/stopped.json"))
+assert st["stopped_early"] is True and len(st["epochs"]) == 1, st
+assert json.load(open(tmp + "/resumed.json"))["resumed_after_epoch"] == 1
+PY
+python3 - "$tmp" <<'PY'
+import json, struct, sys
+tmp = sys.argv[1]
+def tensors(path):
+    b = open(path, "rb").read()
+    n = struct.unpack("<Q", b[:8])[0]
+    h = json.loads(b[8:8 + n])
+    return {k: b[8 + n + v["data_offsets"][0]:8 + n + v["data_offsets"][1]] for k, v in h.items() if k != "__metadata__"}
+a, b = tensors(f"{tmp}/full/wm.safetensors"), tensors(f"{tmp}/kill/wm.safetensors")
+r = json.load(open(f"{tmp}/resumed.json"))
+full = json.load(open(f"{tmp}/full.json"))
+assert [e["val_pred"] for e in r["epochs"]] == [e["val_pred"] for e in full["epochs"]], (r["epochs"], full["epochs"])
+assert a.keys() == b.keys() and all(a[k] == b[k] for k in a), "a resumed train-wm differs from an uninterrupted one"
+PY
+
+# Stage 2.
+s2=(--encoder "$tmp/full/wm.safetensors" --data "$tmp/train.h5" --windows 64 --batch 8 --eval-every 4 --threads 1
+    --val-windows 32 --quiet --json)
+$prism train-predictor "${s2[@]}" --out "$tmp/s2a/wm.safetensors" > "$tmp/s2a.json"
+$prism train-predictor "${s2[@]}" --out "$tmp/s2b/wm.safetensors" --cache-dir "$tmp/s2a/latents" > "$tmp/s2b.json"
+# Stopped after its first checkpoint, then resumed.
+$prism train-predictor "${s2[@]}" --out "$tmp/s2c/wm.safetensors" --windows 6400 --stop-after-steps 4 > "$tmp/s2c-stop.json"
+$prism train-predictor "${s2[@]}" --out "$tmp/s2c/wm.safetensors" --windows 6400 --resume > "$tmp/s2c.json"
+$prism train-predictor "${s2[@]}" --out "$tmp/s2d/wm.safetensors" --windows 6400 --cache-dir "$tmp/s2a/latents" > "$tmp/s2d.json"
+if $prism train-predictor "${s2[@]}" --out "$tmp/s2c/wm.safetensors" --windows 128 --resume > /dev/null 2> "$tmp/err"; then
+  echo "resume with other options accepted"; exit 1
+fi
+grep -q "other options" "$tmp/err"
+python3 - "$tmp" <<'PY'
+import json, struct, sys
+tmp = sys.argv[1]
+def tensors(path):
+    b = open(path, "rb").read()
+    n = struct.unpack("<Q", b[:8])[0]
+    h = json.loads(b[8:8 + n])
+    return {k: b[8 + n + v["data_offsets"][0]:8 + n + v["data_offsets"][1]] for k, v in h.items() if k != "__metadata__"}, h["__metadata__"]
+a, meta = tensors(f"{tmp}/s2a/wm.safetensors")
+b, _ = tensors(f"{tmp}/s2b/wm.safetensors")
+assert all(a[k] == b[k] for k in a), "train-predictor is not deterministic at one thread"
+ja, jb = json.load(open(f"{tmp}/s2a.json")), json.load(open(f"{tmp}/s2b.json"))
+assert ja["sources"][0]["latents"]["reused"] is False and jb["sources"][0]["latents"]["reused"] is True
+enc, _ = tensors(f"{tmp}/full/wm.safetensors")
+frozen = [k for k in enc if k.startswith(("encoder.", "projector."))]
+assert frozen and all(a[k] == enc[k] for k in frozen), "stage 2 changed the frozen encoder"
+assert any(a[k] != enc[k] for k in a if k.startswith("predictor.")), "stage 2 did not train the predictor"
+prov = json.loads(meta["provenance"])
+assert prov["stage"] == 2 and prov["windows_seen"] <= 64 and prov["select_rule"].startswith("lowest val_pred")
+c, _ = tensors(f"{tmp}/s2c/wm.safetensors")
+d, _ = tensors(f"{tmp}/s2d/wm.safetensors")
+assert all(c[k] == d[k] for k in c), "a resumed train-predictor differs from an uninterrupted one"
+jc, jd = json.load(open(f"{tmp}/s2c.json")), json.load(open(f"{tmp}/s2d.json"))
+assert jc["windows_seen"] == jd["windows_seen"] == 6400
+stop = json.load(open(f"{tmp}/s2c-stop.json"))
+assert stop["stopped_by_time_limit"] is True and stop["steps"] == 4, stop
+PY
+
+# The planner's own data, and prism eval on the same pairs.
+mkdir -p "$tmp/m"
+cp "$tmp/s2a/wm.safetensors" "$tmp/m/wm.safetensors"
+pd=(--task pusht --models "$tmp/m" --data "$tmp/train.h5" --method mppi --K 8 --planner '{"iterations":2}' --seed 5)
+$prism planner-data "${pd[@]}" --episodes 6 --threads 2 --out "$tmp/pd.h5" --quiet --json > "$tmp/pd.json"
+$prism eval "${pd[@]}" --episodes 6 --threads 1 --quiet --json > "$tmp/eval.json"
+$prism planner-data "${pd[@]}" --episodes 6 --threads 1 --out "$tmp/pd1.h5" --quiet --json > /dev/null
+cmp <(tail -c +1 "$tmp/pd.h5" | md5sum) <(tail -c +1 "$tmp/pd1.h5" | md5sum) || { echo "planner-data depends on --threads"; exit 1; }
+$prism train-predictor "${s2[@]}" --data "$tmp/pd.h5" --out "$tmp/s2e/wm.safetensors" > "$tmp/s2e.json"
+python3 - "$tmp" <<'PY'
+import json, sys
+tmp = sys.argv[1]
+pd, ev = json.load(open(f"{tmp}/pd.json")), json.load(open(f"{tmp}/eval.json"))
+assert pd["episodes"] == 6 and abs(pd["success_rate"] - ev["success_rate"]) < 1e-12, (pd, ev["success_rate"])
+assert pd["frames"] == sum(e["steps"] + 1 for e in ev["episodes"]), (pd["frames"], [e["steps"] for e in ev["episodes"]])
+s2e = json.load(open(f"{tmp}/s2e.json"))
+assert len(s2e["sources"]) == 2 and s2e["sources"][1]["frames"] == pd["frames"]
+PY
+# Bad inputs name the problem.
+if $prism train-predictor --encoder "$tmp/nope.safetensors" --data "$tmp/train.h5" --out "$tmp/x/wm.safetensors" 2> "$tmp/err"; then
+  echo "missing encoder accepted"; exit 1
+fi
+grep -q "nope.safetensors" "$tmp/err"
+if $prism collect --task pusht --episodes 1 --seed 0 --out "$tmp/x.h5" --task-options '{"fricton":1}' 2> "$tmp/err"; then
+  echo "unknown task option accepted"; exit 1
+fi
+grep -q "fricton" "$tmp/err"
+echo ok
