@@ -118,6 +118,18 @@ StatusOr<std::unique_ptr<Policy>> MakePolicy(Method method, const PlannerConfig&
   return std::unique_ptr<Policy>(std::move(p));
 }
 
+StatusOr<EpisodeWorkers> MakeEpisodeWorkers(const EvalOptions& o, int threads, const ModelBundle& models,
+                                            const ActionScaler& dataset_scaler) {
+  EpisodeWorkers w;
+  for (int i = 0; i < threads; ++i) {
+    PRISM_ASSIGN_OR_RETURN(auto t, o.make_task ? o.make_task() : MakeTask(o.task, o.task_options));
+    PRISM_ASSIGN_OR_RETURN(auto p, MakePolicy(o.method, o.planner, models, *t, dataset_scaler));
+    w.tasks.push_back(std::move(t));
+    w.policies.push_back(std::move(p));
+  }
+  return w;
+}
+
 nlohmann::json EvalResult::ToJson() const {
   nlohmann::json eps = nlohmann::json::array();
   for (const auto& r : records) eps.push_back(r.ToJson());
@@ -133,14 +145,9 @@ StatusOr<EvalResult> RunEvaluation(const EvalOptions& o, const EpisodeDataset& d
   PRISM_ASSIGN_OR_RETURN(std::vector<StartGoal> all, ChooseStartGoals(data, o.protocol, o.seed, o.first_episode + o.episodes));
   PRISM_ASSIGN_OR_RETURN(ActionScaler scaler, ActionScaler::Fit(data.actions()));
   const int threads = std::max(1, std::min(o.threads, o.episodes));
-  std::vector<std::unique_ptr<Task>> tasks;
-  std::vector<std::unique_ptr<Policy>> policies;
-  for (int w = 0; w < threads; ++w) {
-    PRISM_ASSIGN_OR_RETURN(auto t, o.make_task ? o.make_task() : MakeTask(o.task, o.task_options));
-    PRISM_ASSIGN_OR_RETURN(auto p, MakePolicy(o.method, o.planner, models, *t, scaler));
-    tasks.push_back(std::move(t));
-    policies.push_back(std::move(p));
-  }
+  PRISM_ASSIGN_OR_RETURN(EpisodeWorkers workers, MakeEpisodeWorkers(o, threads, models, scaler));
+  auto& tasks = workers.tasks;
+  auto& policies = workers.policies;
   EvalResult result;
   result.records.resize(o.episodes);
   std::vector<Status> errors(o.episodes);

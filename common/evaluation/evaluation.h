@@ -83,6 +83,14 @@ struct EvalResult {
 // the evaluation set's actions.
 StatusOr<EvalResult> RunEvaluation(const EvalOptions& options, const EpisodeDataset& data, const ModelBundle& models);
 
+// One task and one policy per thread, made from the options (o.make_task, else MakeTask(task, task_options)).
+struct EpisodeWorkers {
+  std::vector<std::unique_ptr<Task>> tasks;
+  std::vector<std::unique_ptr<Policy>> policies;
+};
+StatusOr<EpisodeWorkers> MakeEpisodeWorkers(const EvalOptions& options, int threads, const ModelBundle& models,
+                                            const ActionScaler& dataset_scaler);
+
 // A fresh policy for one thread.
 StatusOr<std::unique_ptr<Policy>> MakePolicy(Method method, const PlannerConfig& config, const ModelBundle& models,
                                              const Task& task, const ActionScaler& dataset_scaler);

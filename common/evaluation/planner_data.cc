@@ -20,14 +20,9 @@ StatusOr<PlannerDataSummary> CollectPlannerData(const PlannerDataOptions& po, co
   PRISM_ASSIGN_OR_RETURN(std::vector<StartGoal> pairs, ChooseStartGoals(source, o.protocol, o.seed, o.episodes));
   PRISM_ASSIGN_OR_RETURN(ActionScaler scaler, ActionScaler::Fit(source.actions()));
   const int threads = std::max(1, std::min(o.threads, o.episodes));
-  std::vector<std::unique_ptr<Task>> tasks;
-  std::vector<std::unique_ptr<Policy>> policies;
-  for (int w = 0; w < threads; ++w) {
-    PRISM_ASSIGN_OR_RETURN(auto t, o.make_task ? o.make_task() : MakeTask(o.task, o.task_options));
-    PRISM_ASSIGN_OR_RETURN(auto p, MakePolicy(o.method, o.planner, models, *t, scaler));
-    tasks.push_back(std::move(t));
-    policies.push_back(std::move(p));
-  }
+  PRISM_ASSIGN_OR_RETURN(EpisodeWorkers workers, MakeEpisodeWorkers(o, threads, models, scaler));
+  auto& tasks = workers.tasks;
+  auto& policies = workers.policies;
   const nlohmann::json task_options = tasks[0]->options();
   tasks[0]->Reset(0);
   PRISM_ASSIGN_OR_RETURN(auto writer, EpisodeWriter::Create(po.out, source.image_size(), tasks[0]->action_dim(),
