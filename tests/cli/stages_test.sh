@@ -93,7 +93,7 @@ pd=(--task pusht --models "$tmp/m" --data "$tmp/train.h5" --method mppi --K 8 --
 $prism planner-data "${pd[@]}" --episodes 6 --threads 2 --out "$tmp/pd.h5" --quiet --json > "$tmp/pd.json"
 $prism eval "${pd[@]}" --episodes 6 --threads 1 --quiet --json > "$tmp/eval.json"
 $prism planner-data "${pd[@]}" --episodes 6 --threads 1 --out "$tmp/pd1.h5" --quiet --json > /dev/null
-cmp <(tail -c +1 "$tmp/pd.h5" | md5sum) <(tail -c +1 "$tmp/pd1.h5" | md5sum) || { echo "planner-data depends on --threads"; exit 1; }
+cmp "$tmp/pd.h5" "$tmp/pd1.h5" || { echo "planner-data depends on --threads"; exit 1; }
 $prism train-predictor "${s2[@]}" --data "$tmp/pd.h5" --out "$tmp/s2e/wm.safetensors" > "$tmp/s2e.json"
 python3 - "$tmp" <<'PY'
 import json, sys
