@@ -86,7 +86,7 @@ int RunNightly(const NightlyArgs& a) {
       ex::MakeLocalClusterOptions(a.db, a.workers, a.models_dir, a.data_dir, a.eval_episodes);
   const std::string token = ReadTokenFile(a.token_file, "PRISM_SUBMIT_TOKEN");
   json latency = json::object();
-  ex::OutcomeTable outcomes;
+  prism::OutcomeTable outcomes;
   double sweep_seconds = 0;
   {
     auto target = ex::OpenSweepTarget(a.server, token, lo);

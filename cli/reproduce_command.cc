@@ -11,6 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "cli/commands.h"
+#include "common/contract/job_spec.h"
 #include "common/util/file_io.h"
 #include "experiments/experiment_file.h"
 #include "experiments/latency.h"
@@ -55,15 +56,15 @@ int RunReproduce(const ReproduceArgs& a) {
   json run = {{"commit", PRISM_GIT_COMMIT}, {"date", ex::UtcNow()}, {"machine", ex::MachineDescription()},
               {"command", a.command_line}, {"experiments", json::array()}, {"episodes", a.episodes > 0 ? json(a.episodes) : json(50)}};
   json models = json::object();
-  for (const std::string task : {"pusht", "cube"}) models[task] = ex::ModelDigest(a.models_dir + "/" + task);
+  for (const std::string& task : contract::TaskNames()) models[task] = ex::ModelDigest(a.models_dir + "/" + task);
   run["models"] = models;
   for (const auto& e : *experiments) run["experiments"].push_back(e.name);
 
-  ex::OutcomeTable outcomes;
+  prism::OutcomeTable outcomes;
   if (!a.from.empty()) {
     auto j = ReadJsonFile(a.from);
     if (!j.ok()) return Fail("--from: " + j.status().message());
-    auto t = ex::OutcomeTable::FromJson(*j);
+    auto t = prism::OutcomeTable::FromJson(*j);
     if (!t.ok()) return Fail("--from '" + a.from + "': " + t.status().message());
     outcomes = std::move(*t);
     const auto from_dir = std::filesystem::path(a.from).parent_path();
@@ -122,7 +123,7 @@ int RunReproduce(const ReproduceArgs& a) {
     run["server"] = a.server.empty() ? "embedded" : a.server;
     if (!a.no_bench) {
       if (!a.quiet) std::cerr << "prism reproduce: timing plan calls (prism bench plan, K = 128)\n";
-      auto bench = ex::BenchPlanLatency(a.models_dir, {"pusht", "cube"});
+      auto bench = ex::BenchPlanLatency(a.models_dir, contract::TaskNames());
       if (!bench.ok()) return Fail("plan benchmark: " + bench.status().message(), 1);
       run["plan_bench"] = *bench;
     }

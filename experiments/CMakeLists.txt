@@ -2,7 +2,6 @@
 # the reproduction report, the nightly regression check, and an embedded server + workers.
 add_library(prism_experiments STATIC
   experiment_file.cc
-  outcomes.cc
   sweep_client.cc
   sweep_runner.cc
   local_cluster.cc
@@ -13,4 +12,4 @@ add_library(prism_experiments STATIC
   nightly.cc
 )
 target_include_directories(prism_experiments PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(prism_experiments PUBLIC prism_server prism_worker prism_stats prism_common)
+target_link_libraries(prism_experiments PUBLIC prism_results prism_server prism_worker prism_stats prism_common)

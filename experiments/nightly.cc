@@ -58,7 +58,7 @@ StatusOr<NightlyComparison> CompareWithBaseline(const json& baseline, const Outc
     const bool worse = rn < rb && c.mcnemar.p_value < alpha;
     const bool better = rn > rb && c.mcnemar.p_value < alpha;
     const std::string verdict = worse ? "REGRESSION" : better ? "improved" : "ok";
-    cells.push_back({{"cell", key.ToString()}, {"task", key.task}, {"method", key.method}, {"K", key.K}, {"s", key.s},
+    cells.push_back({{"cell", key.ToString()}, {"task", key.task}, {"method", key.method}, {"K", key.k.value_or(0)}, {"s", key.s.value_or(0.0)},
                      {"sweep", key.variant}, {"episodes", c.episodes}, {"baseline_rate", rb}, {"rate", rn}, {"diff", rn - rb},
                      {"now_only", c.mcnemar.b}, {"baseline_only", c.mcnemar.c}, {"p_value", c.mcnemar.p_value}, {"verdict", verdict}});
     char line[256];

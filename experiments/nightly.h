@@ -15,7 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/util/status.h"
-#include "experiments/outcomes.h"
+#include "common/results/outcomes.h"
 
 namespace prism::experiments {
 

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <set>
 #include <sstream>
 #include <vector>
 
+#include "common/contract/job_spec.h"
 #include "common/planning/method.h"
 #include "common/stats/stats.h"
 #include "experiments/svg_plot.h"
@@ -15,21 +17,9 @@ namespace prism::experiments {
 
 using nlohmann::json;
 
-CellKey MakeKey(const std::string& task, const std::string& method, int K, double s, const std::string& variant) {
-  CellKey k{task, method, K, s, variant};
-  auto m = ParseMethod(method);
-  if (method == "bc") {
-    k.K = 0;
-    k.s = 0;
-  } else if (!m.ok() || !MethodUsesPrior(*m)) {
-    k.s = 0;
-  }
-  return k;
-}
-
 namespace {
 
-const std::vector<std::string> kTasks = {"pusht", "cube"};
+const std::vector<std::string>& kTasks = contract::TaskNames();
 const std::vector<int> kKs = {32, 64, 128};
 
 std::string TaskName(const std::string& t) { return t == "pusht" ? "PushT" : t == "cube" ? "Cube" : t; }
@@ -72,7 +62,7 @@ std::string Paper(const json& paper, const std::string& task, const std::string&
 }
 
 std::string Both(const OutcomeTable& t, const json& paper, const std::string& task, const std::string& method, int K) {
-  const std::string ours = Ours(t.Find(MakeKey(task, method, K)));
+  const std::string ours = Ours(t.Find(CellKey::Make(task, method, K)));
   const std::string theirs = Paper(paper, task, method, K);
   return theirs.empty() ? ours : ours + " (" + theirs + ")";
 }
@@ -230,6 +220,18 @@ Report BuildReproductionReport(const ReportInputs& in) {
   if (run.contains("code")) md << "| code (digest of the prism binary that ran the episodes) | " << run.value("code", "?") << " |\n";
   if (run.contains("models"))
     for (const auto& [task, digest] : run["models"].items()) md << "| models/" << task << " | " << digest.get<std::string>() << " |\n";
+  std::map<std::string, std::set<std::string>> reported;  // task -> the model-set digests workers reported
+  std::vector<std::string> mixed;
+  for (const auto& [k, c] : t.cells()) {
+    reported[k.task].insert(c.models_sha256.begin(), c.models_sha256.end());
+    if (c.models_sha256.size() > 1) mixed.push_back(k.ToString());
+  }
+  for (const auto& [task, digests] : reported) {
+    if (digests.empty()) continue;
+    std::string list;
+    for (const auto& d : digests) list += (list.empty() ? "`" : ", `") + d + "`";
+    md << "| weights the workers reported for " << task << " (model-set SHA-256) | " << list << " |\n";
+  }
   md << "| machine | " << run.value("machine", "?") << " |\n";
   md << "| experiments | " << run.value("experiments", json::array()).dump() << " |\n";
   std::set<int64_t> seeds;
@@ -252,6 +254,12 @@ Report BuildReproductionReport(const ReportInputs& in) {
         "planner J = 30, H = 5, action block 5, temperature 0.5, s = 1, σ floor 0.05 unless a table says otherwise. "
         "The world models are this project's own (`models/<task>/card.md`), not LeWM's, so absolute numbers are "
         "expected to differ; the claims below are about differences between methods on the same model.\n\n";
+  if (!mixed.empty()) {
+    md << "**Warning: these cells' episodes ran on different weight files** (workers reported more than one model-set "
+          "digest), so their rates mix models:";
+    for (const auto& m : mixed) md << " " << m << ";";
+    md << "\n\n";
+  }
   if (t.repeats() > 0)
     md << "Determinism check: " << t.repeats() << " episodes were run twice (cells shared by two experiments); "
        << t.conflicts() << " of them differed.\n\n";
@@ -266,10 +274,10 @@ Report BuildReproductionReport(const ReportInputs& in) {
     p.log_x = true;
     for (const std::string m : {"mppi", "mppi_warm", "prism_mppi", "prism_cem"}) {
       PlotSeries s{MethodName(m), {}, {}, {}};
-      for (int K : kKs) AddPoint(s, K, t.Find(MakeKey(task, m, K)));
+      for (int K : kKs) AddPoint(s, K, t.Find(CellKey::Make(task, m, K)));
       if (!s.x.empty()) p.series.push_back(s);
     }
-    if (const CellOutcomes* c = t.Find(MakeKey(task, "bc", 0))) p.references.push_back({"BC-only", c->Rate().mean});
+    if (const CellOutcomes* c = t.Find(CellKey::Make(task, "bc", 0))) p.references.push_back({"BC-only", c->Rate().mean});
     if (p.series.empty()) continue;
     const std::string file = in.plots_dir + "/success-vs-K-" + task + ".svg";
     rep.files[file] = RenderSvg(p);
@@ -283,8 +291,8 @@ Report BuildReproductionReport(const ReportInputs& in) {
   for (const auto& task : kTasks)
     for (int K : kKs)
       for (const std::string m : {"bc", "mppi_warm", "prism_mppi", "prism_cem"}) {
-        const CellOutcomes* a = t.Find(MakeKey(task, m, K));
-        const CellOutcomes* b = t.Find(MakeKey(task, "mppi", K));
+        const CellOutcomes* a = t.Find(CellKey::Make(task, m, K));
+        const CellOutcomes* b = t.Find(CellKey::Make(task, "mppi", K));
         if (!a || !b) continue;
         const Comparison c = Compare(*a, *b);
         md << "| " << TaskName(task) << " | " << K << " | " << MethodName(m) << " | " << Ours(a) << " | " << Ours(b) << " | "
@@ -301,7 +309,7 @@ Report BuildReproductionReport(const ReportInputs& in) {
     md << "| " << MethodName(m);
     for (const auto& task : kTasks)
       for (int K : kKs) md << " | " << Both(t, paper, task, m, K);
-    const CellOutcomes* c = t.Find(MakeKey("cube", m, 128));
+    const CellOutcomes* c = t.Find(CellKey::Make("cube", m, 128));
     std::string paper_ms;
     if (paper.contains("ms_per_plan_cube_k128") && paper["ms_per_plan_cube_k128"].contains(m)) {
       const json& v = paper["ms_per_plan_cube_k128"][m];
@@ -326,8 +334,8 @@ Report BuildReproductionReport(const ReportInputs& in) {
   md << "\n| task | K | PRISM-MPPI − PRISM-CEM | paired t (p) | McNemar (p) |\n| --- | --- | --- | --- | --- |\n";
   for (const auto& task : kTasks)
     for (int K : kKs) {
-      const CellOutcomes* a = t.Find(MakeKey(task, "prism_mppi", K));
-      const CellOutcomes* b = t.Find(MakeKey(task, "prism_cem", K));
+      const CellOutcomes* a = t.Find(CellKey::Make(task, "prism_mppi", K));
+      const CellOutcomes* b = t.Find(CellKey::Make(task, "prism_cem", K));
       if (!a || !b) continue;
       const Comparison c = Compare(*a, *b);
       md << "| " << TaskName(task) << " | " << K << " | " << Pp(c.diff) << " | "
@@ -339,7 +347,7 @@ Report BuildReproductionReport(const ReportInputs& in) {
   md << "\n## 4. Prior-scale sweep, K = 128 (paper Appendix, Figure: asymptote)\n\n";
   std::set<double> scales;
   for (const auto& [k, c] : t.cells())
-    if (k.method == "prism_mppi" && k.K == 128 && k.variant == "{}") scales.insert(k.s);
+    if (k.method == "prism_mppi" && k.k == 128 && k.variant == "{}" && k.s) scales.insert(*k.s);
   if (scales.size() > 1) {
     md << "| s |";
     for (const auto& task : kTasks) md << " " << TaskName(task) << " |";
@@ -348,7 +356,7 @@ Report BuildReproductionReport(const ReportInputs& in) {
     md << "\n";
     for (double s : scales) {
       md << "| " << Fmt("%g", s) << " |";
-      for (const auto& task : kTasks) md << " " << Ours(t.Find(MakeKey(task, "prism_mppi", 128, s))) << " |";
+      for (const auto& task : kTasks) md << " " << Ours(t.Find(CellKey::Make(task, "prism_mppi", 128, s))) << " |";
       md << "\n";
     }
     md << "| vanilla MPPI (reference) |";
@@ -368,11 +376,11 @@ Report BuildReproductionReport(const ReportInputs& in) {
       p.x_label = "prior scale s";
       p.log_x = true;
       PlotSeries s{"PRISM-MPPI", {}, {}, {}};
-      for (double sc : scales) AddPoint(s, sc, t.Find(MakeKey(task, "prism_mppi", 128, sc)));
+      for (double sc : scales) AddPoint(s, sc, t.Find(CellKey::Make(task, "prism_mppi", 128, sc)));
       if (s.x.empty()) continue;
       p.series.push_back(s);
-      if (const CellOutcomes* c = t.Find(MakeKey(task, "mppi", 128))) p.references.push_back({"vanilla MPPI", c->Rate().mean});
-      if (const CellOutcomes* c = t.Find(MakeKey(task, "bc", 0))) p.references.push_back({"BC-only", c->Rate().mean});
+      if (const CellOutcomes* c = t.Find(CellKey::Make(task, "mppi", 128))) p.references.push_back({"vanilla MPPI", c->Rate().mean});
+      if (const CellOutcomes* c = t.Find(CellKey::Make(task, "bc", 0))) p.references.push_back({"BC-only", c->Rate().mean});
       const std::string file = in.plots_dir + "/success-vs-s-" + task + ".svg";
       rep.files[file] = RenderSvg(p);
       md << "![" << p.title << "](" << file << ")\n";
@@ -394,7 +402,7 @@ Report BuildReproductionReport(const ReportInputs& in) {
       md << "| " << Fmt("%g", f);
       for (const auto& task : kTasks)
         for (int K : {32, 128})
-          for (const std::string m : {"prism_mppi", "prism_cem"}) md << " | " << Ours(t.Find(MakeKey(task, m, K, 1.0, v)));
+          for (const std::string m : {"prism_mppi", "prism_cem"}) md << " | " << Ours(t.Find(CellKey::Make(task, m, K, 1.0, v)));
       md << " |\n";
     }
     md << "\nThe paper reports no numbers for this sweep, only that the low-budget PRISM-CEM collapse persists at every "
@@ -403,8 +411,8 @@ Report BuildReproductionReport(const ReportInputs& in) {
     for (const auto& [f, v] : floors) {
       md << "| " << Fmt("%g", f);
       for (const auto& task : kTasks) {
-        const CellOutcomes* a = t.Find(MakeKey(task, "prism_mppi", 32, 1.0, v));
-        const CellOutcomes* b = t.Find(MakeKey(task, "prism_cem", 32, 1.0, v));
+        const CellOutcomes* a = t.Find(CellKey::Make(task, "prism_mppi", 32, 1.0, v));
+        const CellOutcomes* b = t.Find(CellKey::Make(task, "prism_cem", 32, 1.0, v));
         if (!a || !b) {
           md << " | -";
           continue;
@@ -425,7 +433,7 @@ Report BuildReproductionReport(const ReportInputs& in) {
     std::vector<Check> c;
     for (const auto& task : kTasks)
       for (int K : kKs)
-        c.push_back(RunCheck(t, TaskName(task) + " K=" + std::to_string(K), MakeKey(task, "prism_mppi", K), MakeKey(task, "mppi", K),
+        c.push_back(RunCheck(t, TaskName(task) + " K=" + std::to_string(K), CellKey::Make(task, "prism_mppi", K), CellKey::Make(task, "mppi", K),
                              Rule::kBeats, a, in.within));
     claims.push_back(MakeClaim("PRISM-MPPI beats vanilla MPPI at every K on both tasks", c));
   }
@@ -433,23 +441,23 @@ Report BuildReproductionReport(const ReportInputs& in) {
     std::vector<Check> c;
     for (const auto& task : kTasks)
       for (int K : kKs)
-        c.push_back(RunCheck(t, TaskName(task) + " K=" + std::to_string(K), MakeKey(task, "prism_mppi", K),
-                             MakeKey(task, "mppi_warm", K), Rule::kBeats, a, in.within));
+        c.push_back(RunCheck(t, TaskName(task) + " K=" + std::to_string(K), CellKey::Make(task, "prism_mppi", K),
+                             CellKey::Make(task, "mppi_warm", K), Rule::kBeats, a, in.within));
     claims.push_back(MakeClaim("PRISM-MPPI beats warm-start MPPI (variance matters, not only the mean)", c));
   }
   {
     std::vector<Check> c;
     for (const auto& task : kTasks)
-      c.push_back(RunCheck(t, TaskName(task) + " PRISM K=32 vs vanilla K=128", MakeKey(task, "prism_mppi", 32), MakeKey(task, "mppi", 128),
+      c.push_back(RunCheck(t, TaskName(task) + " PRISM K=32 vs vanilla K=128", CellKey::Make(task, "prism_mppi", 32), CellKey::Make(task, "mppi", 128),
                            Rule::kAtLeast, a, in.within));
     claims.push_back(MakeClaim("PRISM-MPPI at K = 32 is at least vanilla MPPI at K = 128", c));
   }
   {
     std::vector<Check> c;
     for (const auto& task : kTasks) {
-      c.push_back(RunCheck(t, TaskName(task) + " K=32 MPPI vs CEM", MakeKey(task, "prism_mppi", 32), MakeKey(task, "prism_cem", 32),
+      c.push_back(RunCheck(t, TaskName(task) + " K=32 MPPI vs CEM", CellKey::Make(task, "prism_mppi", 32), CellKey::Make(task, "prism_cem", 32),
                            Rule::kBeats, a, in.within));
-      c.push_back(RunCheck(t, TaskName(task) + " K=128 CEM vs MPPI", MakeKey(task, "prism_cem", 128), MakeKey(task, "prism_mppi", 128),
+      c.push_back(RunCheck(t, TaskName(task) + " K=128 CEM vs MPPI", CellKey::Make(task, "prism_cem", 128), CellKey::Make(task, "prism_mppi", 128),
                            Rule::kAtLeast, a, in.within));
     }
     claims.push_back(MakeClaim("PRISM-CEM falls behind PRISM-MPPI at K = 32 and catches up at K = 128", c));
@@ -457,7 +465,7 @@ Report BuildReproductionReport(const ReportInputs& in) {
   {
     std::vector<Check> c;
     for (const auto& task : kTasks)
-      c.push_back(RunCheck(t, TaskName(task) + " s=1e4 vs vanilla", MakeKey(task, "prism_mppi", 128, 1e4), MakeKey(task, "mppi", 128),
+      c.push_back(RunCheck(t, TaskName(task) + " s=1e4 vs vanilla", CellKey::Make(task, "prism_mppi", 128, 1e4), CellKey::Make(task, "mppi", 128),
                            Rule::kWithin, a, in.within));
     claims.push_back(MakeClaim("At s = 1e4 PRISM-MPPI is within a few points (" + Fmt("%.0f", 100 * in.within) +
                                    " pp) of vanilla MPPI (K = 128)",
@@ -467,7 +475,7 @@ Report BuildReproductionReport(const ReportInputs& in) {
     std::vector<Check> c;
     for (const auto& task : kTasks)
       for (int K : kKs)
-        c.push_back(RunCheck(t, TaskName(task) + " K=" + std::to_string(K), MakeKey(task, "prism_mppi", K), MakeKey(task, "bc", 0),
+        c.push_back(RunCheck(t, TaskName(task) + " K=" + std::to_string(K), CellKey::Make(task, "prism_mppi", K), CellKey::Make(task, "bc", 0),
                              Rule::kBeats, a, in.within));
     claims.push_back(MakeClaim("BC-only (executing the prior mean) is below PRISM-MPPI", c));
   }
@@ -476,7 +484,7 @@ Report BuildReproductionReport(const ReportInputs& in) {
     ClaimRow r{"The prior head (and fusion) adds well under a millisecond per plan call", Verdict::kMissing, "", json::array(), {}};
     double worst = -1;
     for (const auto& task : kTasks) {
-      const CellOutcomes* c = t.Find(MakeKey(task, "prism_mppi", 128));
+      const CellOutcomes* c = t.Find(CellKey::Make(task, "prism_mppi", 128));
       if (!c || c->prior_ms_per_plan.empty()) continue;
       const double med = Median(c->prior_ms_per_plan);
       worst = std::max(worst, med);

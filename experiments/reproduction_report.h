@@ -20,7 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "experiments/outcomes.h"
+#include "common/results/outcomes.h"
 
 namespace prism::experiments {
 
@@ -43,8 +43,5 @@ struct Report {
 };
 
 Report BuildReproductionReport(const ReportInputs& inputs);
-
-// The key of a cell as the server files it: K and s dropped for bc, s for methods without a prior.
-CellKey MakeKey(const std::string& task, const std::string& method, int K, double s = 1.0, const std::string& variant = "{}");
 
 }  // namespace prism::experiments

@@ -12,7 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/util/status.h"
-#include "experiments/outcomes.h"
+#include "common/results/outcomes.h"
 #include "experiments/sweep_client.h"
 
 namespace prism::experiments {

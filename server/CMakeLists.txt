@@ -1,5 +1,5 @@
 # prism-server and its library. Knows nothing of Eigen, MuJoCo or Box2D: it
-# links prism_common only for the method names and the planner config.
+# links prism_contract (and through it prism_common) for the wire contract: jobs, records, model references.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(SQLite3 REQUIRED)
@@ -36,7 +36,7 @@ add_library(prism_server STATIC
   server.cc
 )
 target_include_directories(prism_server PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(prism_server PUBLIC prism_common prism_stats PkgConfig::HTTPLIB SQLite::SQLite3
+target_link_libraries(prism_server PUBLIC prism_contract prism_results prism_stats PkgConfig::HTTPLIB SQLite::SQLite3
                       OpenSSL::Crypto spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads)
 
 add_executable(prism-server main.cc)

@@ -12,6 +12,9 @@ namespace prism::server {
 // The token of an "Authorization: Bearer <token>" header value; empty if absent or malformed.
 std::string BearerToken(std::string_view authorization_header);
 
+// The password of an "Authorization: Basic base64(user:password)" header value; empty if absent or malformed.
+std::string BasicPassword(std::string_view authorization_header);
+
 // Constant-time equality of two secrets of any length.
 bool SecretsEqual(std::string_view a, std::string_view b);
 

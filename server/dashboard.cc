@@ -64,13 +64,15 @@ function group(cells,keyf){const m=new Map();for(const c of cells){const k=keyf(
 function renderSweep(s){
   const box=el("div");box.appendChild(el("h2",{},`#${s.id} ${s.name} — ${s.status}`));
   const tbl=el("table");const hr=el("tr");
-  for(const h of ["task","method","K","s","seeds","episodes","success mean","std","median ms/plan","Δ vs baseline","p (paired t)","p (McNemar)"])hr.appendChild(el("th",{},h));
+  for(const h of ["task","method","K","s","seeds","episodes","success mean","std","median ms/plan","Δ vs baseline","p (paired t)","p (McNemar)","weights (sha256)"])hr.appendChild(el("th",{},h));
   tbl.appendChild(hr);
   for(const c of s.results){
     const tr=el("tr");const cmp=c.comparison;
     const vals=[c.task,c.method,c.K??"–",c.s??"–",c.seeds,c.episodes,pct(c.mean),pct(c.std),fmt(c.median_ms_per_plan,1),
-      cmp?pct(cmp.paired_t.mean_diff):"–",cmp?fmt(cmp.paired_t.p_value,4):"–",cmp?fmt(cmp.mcnemar.p_value,4):"–"];
+      cmp?pct(cmp.paired_t.mean_diff):"–",cmp?fmt(cmp.paired_t.p_value,4):"–",cmp?fmt(cmp.mcnemar.p_value,4):"–",
+      (c.models_sha256||[]).map(d=>d.slice(0,12)).join(" ")||"–"];
     vals.forEach((v,i)=>tr.appendChild(el("td",i<2?{class:"l"}:{},String(v))));
+    if(c.mixed_weights){tr.lastChild.textContent+=" ⚠ mixed";tr.lastChild.title="this cell's episodes ran on different weight files";tr.style.background="#fdd";}
     tbl.appendChild(tr);
   }
   box.appendChild(tbl);

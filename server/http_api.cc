@@ -62,11 +62,28 @@ bool HttpApi::Authorized(const httplib::Request& req, httplib::Response& res, co
   return false;
 }
 
+bool HttpApi::ReadAuthorized(const httplib::Request& req, httplib::Response& res) {
+  if (config_.read_token.empty() || req.method != "GET" || req.path == "/healthz") return true;
+  const std::string header = req.get_header_value("Authorization");
+  std::string given = BearerToken(header);
+  if (given.empty()) given = BasicPassword(header);
+  if (!given.empty() && SecretsEqual(given, config_.read_token)) return true;
+  res.set_header("WWW-Authenticate", "Basic realm=\"prism (reader token as password)\"");
+  SendProblem(req, res, 401,
+              given.empty() ? std::string("reads need the reader token: send \"Authorization: Bearer <reader token>\" "
+                                          "(or HTTP Basic with the token as password)")
+                            : std::string("the token is not a valid reader token"));
+  return false;
+}
+
 void HttpApi::Register(httplib::Server& s) {
   auto bind = [this](void (HttpApi::*fn)(const httplib::Request&, httplib::Response&)) {
     return [this, fn](const httplib::Request& req, httplib::Response& res) { (this->*fn)(req, res); };
   };
   s.set_payload_max_length(config_.max_body_bytes);
+  s.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+    return ReadAuthorized(req, res) ? httplib::Server::HandlerResponse::Unhandled : httplib::Server::HandlerResponse::Handled;
+  });
   s.Get("/", [](const httplib::Request&, httplib::Response& res) { res.set_content(DashboardHtml(), "text/html; charset=utf-8"); });
   s.Get("/healthz", [](const httplib::Request&, httplib::Response& res) { SendJson(res, 200, {{"status", "ok"}}); });
   s.Get("/metrics", [this](const httplib::Request& req, httplib::Response& res) {

@@ -16,6 +16,10 @@ namespace prism::server {
 struct ApiConfig {
   std::string submit_token;  // required for POST /v1/sweeps and cancel; empty: open
   std::string worker_token;  // required for /v1/jobs/*; empty: open
+  // Required for every GET except /healthz (the dashboard, sweeps, results, episodes, jobs, metrics); empty: reads
+  // are open. Sent as "Authorization: Bearer <token>", or as HTTP Basic with the token as password (any user
+  // name), so a browser prompts for it and the dashboard works without code changes.
+  std::string read_token;
   SweepLimits limits;
   size_t max_body_bytes = 1 << 20;
 };
@@ -31,6 +35,8 @@ class HttpApi {
  private:
   bool Authorized(const httplib::Request& req, httplib::Response& res, const std::string& token,
                   const char* role);
+  // The read-token check of a GET, run before routing; false when it answered 401.
+  bool ReadAuthorized(const httplib::Request& req, httplib::Response& res);
   void PostSweep(const httplib::Request& req, httplib::Response& res);
   void ListSweeps(const httplib::Request& req, httplib::Response& res);
   void GetSweep(const httplib::Request& req, httplib::Response& res);

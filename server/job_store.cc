@@ -5,6 +5,8 @@
 
 #include <openssl/rand.h>
 
+#include "common/contract/episode_record.h"
+#include "common/contract/model_ref.h"
 #include "server/migrations.h"
 
 namespace prism::server {
@@ -27,27 +29,6 @@ StatusOr<std::string> NewLeaseToken() {
 json OptJson(const std::optional<int64_t>& v) { return v ? json(*v) : json(nullptr); }
 json OptJson(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
 json OptJson(const std::optional<std::string>& v) { return v ? json(*v) : json(nullptr); }
-
-// Checks one EpisodeRecord JSON (as EpisodeRecord::ToJson writes it).
-Status CheckRecord(const json& r, size_t i) {
-  const std::string where = "records[" + std::to_string(i) + "]";
-  if (!r.is_object()) return InvalidArgument(where + " must be an object");
-  auto need = [&](const char* key, auto pred, const char* what) -> Status {
-    if (!r.contains(key) || !pred(r[key])) return InvalidArgument(where + "." + key + " must be " + what);
-    return Status::Ok();
-  };
-  auto is_count = [](const json& v) { return v.is_number_integer() && v.get<int64_t>() >= 0; };
-  auto is_num = [](const json& v) { return v.is_number(); };
-  PRISM_RETURN_IF_ERROR(need("episode", is_count, "a non-negative integer"));
-  PRISM_RETURN_IF_ERROR(need("success", [](const json& v) { return v.is_boolean(); }, "a boolean"));
-  PRISM_RETURN_IF_ERROR(need("steps", is_count, "a non-negative integer"));
-  PRISM_RETURN_IF_ERROR(need("final_distance", is_num, "a number"));
-  PRISM_RETURN_IF_ERROR(need("plan_calls", is_count, "a non-negative integer"));
-  PRISM_RETURN_IF_ERROR(need("ms_per_plan", [](const json& v) { return v.is_number() && v.get<double>() >= 0; }, "a number >= 0"));
-  if (r.contains("steps_to_success") && !r["steps_to_success"].is_null() && !is_count(r["steps_to_success"]))
-    return InvalidArgument(where + ".steps_to_success must be null or a non-negative integer");
-  return Status::Ok();
-}
 
 constexpr const char* kReapSql =
     "UPDATE jobs SET "
@@ -85,6 +66,7 @@ json SweepSummary::ToJson() const {
           {"episodes_done", episodes_done},
           {"progress", progress},
           {"eta_seconds", eta_seconds ? json(*eta_seconds) : json(nullptr)},
+          {"model_digests", model_digests},
           {"created_at_ms", created_at_ms},
           {"cancelled_at_ms", OptJson(cancelled_at_ms)},
           {"spec", spec}};
@@ -105,6 +87,7 @@ json EpisodeRow::ToJson() const {
           {"final_distance", final_distance},
           {"plan_calls", plan_calls},
           {"ms_per_plan", ms_per_plan},
+          {"models_sha256", OptJson(models_sha256)},
           {"record", r.is_discarded() ? json(nullptr) : r}};
 }
 
@@ -172,12 +155,12 @@ StatusOr<CreateResult> JobStore::CreateSweep(const SweepPlan& plan, const std::o
   PRISM_ASSIGN_OR_RETURN(Statement job, db_->Prepare(
       "INSERT INTO jobs (sweep_id, task, method, k, s, seed, first_episode, episodes, payload, max_attempts, created_at) "
       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)"));
-  for (const JobSpec& j : plan.jobs) {
+  for (const contract::JobSpec& j : plan.jobs) {
     job.Reset();
     std::optional<int64_t> k;
     if (j.k) k = *j.k;
-    job.Bind(1, id).Bind(2, j.task).Bind(3, j.method).Bind(4, k).Bind(5, j.s).Bind(6, j.seed)
-        .Bind(7, j.first_episode).Bind(8, j.episodes).Bind(9, j.payload.dump()).Bind(10, plan.max_attempts).Bind(11, now);
+    job.Bind(1, id).Bind(2, j.task).Bind(3, std::string(MethodName(j.method))).Bind(4, k).Bind(5, j.s).Bind(6, j.seed)
+        .Bind(7, j.first_episode).Bind(8, j.episodes).Bind(9, j.ToJson().dump()).Bind(10, plan.max_attempts).Bind(11, now);
     PRISM_RETURN_IF_ERROR(job.Run());
   }
   PRISM_RETURN_IF_ERROR(tx->Commit());
@@ -230,6 +213,16 @@ StatusOr<SweepSummary> JobStore::GetSweepLocked(int64_t id) {
     const double rate = s.episodes_done / std::max(elapsed, 1e-3);
     s.eta_seconds = (s.episodes_total - s.episodes_done) / rate;
   }
+  PRISM_ASSIGN_OR_RETURN(Statement d, db_->Prepare(
+      "SELECT task, json_extract(run_info, '$.models.name'), json_extract(run_info, '$.models.sha256'), COUNT(*) FROM jobs "
+      "WHERE sweep_id = ?1 AND state = 'succeeded' AND json_extract(run_info, '$.models.sha256') IS NOT NULL "
+      "GROUP BY 1, 2, 3 ORDER BY 1, 2, 3"));
+  d.Bind(1, id);
+  for (;;) {
+    PRISM_ASSIGN_OR_RETURN(bool r, d.Step());
+    if (!r) break;
+    s.model_digests.push_back({{"task", d.Text(0)}, {"name", OptJson(d.OptText(1))}, {"sha256", d.Text(2)}, {"jobs", d.Int(3)}});
+  }
   return s;
 }
 
@@ -278,7 +271,7 @@ StatusOr<std::vector<EpisodeRow>> JobStore::SweepEpisodes(int64_t id) {
   PRISM_RETURN_IF_ERROR(GetSweepLocked(id).status());
   PRISM_ASSIGN_OR_RETURN(Statement q, db_->Prepare(
       "SELECT j.id, j.task, j.method, j.k, j.s, j.seed, e.episode, e.success, e.steps, e.steps_to_success, "
-      "       e.final_distance, e.plan_calls, e.ms_per_plan, e.record "
+      "       e.final_distance, e.plan_calls, e.ms_per_plan, e.record, json_extract(j.run_info, '$.models.sha256') "
       "FROM episodes e JOIN jobs j ON j.id = e.job_id WHERE j.sweep_id = ?1 "
       "ORDER BY j.task, j.method, j.k, j.s, j.seed, e.episode"));
   q.Bind(1, id);
@@ -301,6 +294,7 @@ StatusOr<std::vector<EpisodeRow>> JobStore::SweepEpisodes(int64_t id) {
     e.plan_calls = static_cast<int>(q.Int(11));
     e.ms_per_plan = q.Double(12);
     e.record = q.Text(13);
+    e.models_sha256 = q.OptText(14);
     rows.push_back(std::move(e));
   }
   return rows;
@@ -427,24 +421,31 @@ StatusOr<int> JobStore::Complete(int64_t id, const std::string& token, const jso
                            std::to_string(first) + " to " + std::to_string(first + count - 1) + "), got " +
                            (records.is_array() ? std::to_string(records.size()) + " records" : std::string(records.type_name())));
   std::set<int64_t> seen;
+  std::vector<contract::EpisodeRecord> parsed;
   for (size_t i = 0; i < records.size(); ++i) {
-    PRISM_RETURN_IF_ERROR(CheckRecord(records[i], i));
-    const int64_t e = records[i]["episode"].get<int64_t>();
-    if (e < first || e >= first + count)
-      return InvalidArgument("records[" + std::to_string(i) + "].episode = " + std::to_string(e) + " is outside this job's episodes [" +
-                             std::to_string(first) + ", " + std::to_string(first + count) + ")");
-    if (!seen.insert(e).second) return InvalidArgument("records[" + std::to_string(i) + "]: episode " + std::to_string(e) + " appears twice");
+    PRISM_ASSIGN_OR_RETURN(contract::EpisodeRecord r, contract::EpisodeRecord::FromJson(records[i], "records[" + std::to_string(i) + "]"));
+    if (r.episode < first || r.episode >= first + count)
+      return InvalidArgument("records[" + std::to_string(i) + "].episode = " + std::to_string(r.episode) +
+                             " is outside this job's episodes [" + std::to_string(first) + ", " + std::to_string(first + count) + ")");
+    if (!seen.insert(r.episode).second)
+      return InvalidArgument("records[" + std::to_string(i) + "]: episode " + std::to_string(r.episode) + " appears twice");
+    parsed.push_back(r);
+  }
+  if (!run_info.is_object() && !run_info.is_null())
+    return InvalidArgument("run must be an object, got " + std::string(run_info.type_name()));
+  if (run_info.is_object() && run_info.contains("models") && !run_info["models"].is_null()) {
+    auto digest = contract::ModelSetDigest::FromJson(run_info["models"]);
+    if (!digest.ok()) return InvalidArgument("run.models: " + digest.status().message());
   }
   PRISM_ASSIGN_OR_RETURN(Statement ins, db_->Prepare(
       "INSERT INTO episodes (job_id, episode, success, steps, steps_to_success, final_distance, plan_calls, ms_per_plan, record) "
       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)"));
-  for (const json& r : records) {
+  for (const contract::EpisodeRecord& r : parsed) {
     ins.Reset();
     std::optional<int64_t> sts;
-    if (r.contains("steps_to_success") && !r["steps_to_success"].is_null()) sts = r["steps_to_success"].get<int64_t>();
-    ins.Bind(1, id).Bind(2, r["episode"].get<int64_t>()).Bind(3, r["success"].get<bool>() ? 1 : 0)
-        .Bind(4, r["steps"].get<int64_t>()).Bind(5, sts).Bind(6, r["final_distance"].get<double>())
-        .Bind(7, r["plan_calls"].get<int64_t>()).Bind(8, r["ms_per_plan"].get<double>()).Bind(9, r.dump());
+    if (r.steps_to_success >= 0) sts = r.steps_to_success;
+    ins.Bind(1, id).Bind(2, int64_t{r.episode}).Bind(3, r.success ? 1 : 0).Bind(4, int64_t{r.steps}).Bind(5, sts)
+        .Bind(6, r.final_distance).Bind(7, int64_t{r.plan_calls}).Bind(8, r.ms_per_plan).Bind(9, r.ToJson().dump());
     PRISM_RETURN_IF_ERROR(ins.Run());
   }
   PRISM_ASSIGN_OR_RETURN(Statement up, db_->Prepare(

@@ -69,6 +69,8 @@ struct SweepSummary {
   std::optional<int64_t> cancelled_at_ms;
   double progress = 0;                // episodes done / total, in [0, 1]
   std::optional<double> eta_seconds;  // from the rate since the first claim; absent before any progress
+  // The model sets the succeeded jobs reported ({"task", "name", "sha256", "jobs"}), by task, name, digest.
+  nlohmann::json model_digests = nlohmann::json::array();
   nlohmann::json ToJson() const;
 };
 
@@ -91,6 +93,7 @@ struct EpisodeRow {
   double final_distance = 0;
   int plan_calls = 0;
   double ms_per_plan = 0;
+  std::optional<std::string> models_sha256;  // the model-set digest the job reported (none for oracles)
   std::string record;  // the worker's JSON
   nlohmann::json ToJson() const;
 };

@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
   using namespace prism::server;
   using prism::Status;
   CLI::App app{"prism-server: accepts sweeps, queues their jobs in SQLite, leases them to prism-worker, serves results"};
-  std::string listen = "127.0.0.1:8080", submit_file, worker_file, log_level = "info";
+  std::string listen = "127.0.0.1:8080", submit_file, worker_file, read_file, log_level = "info";
   double lease_s = 60, backoff_s = 5, backoff_max_s = 300;
   ServerConfig cfg;
   int max_body_kib = 1024;
@@ -30,6 +30,9 @@ int main(int argc, char** argv) {
   app.add_option("--db", cfg.db_path, "SQLite database file (created with its directory)")->envname("PRISM_DB")->capture_default_str();
   app.add_option("--submit-token-file", submit_file, "file holding the submitter token (default: $PRISM_SUBMIT_TOKEN)");
   app.add_option("--worker-token-file", worker_file, "file holding the worker token (default: $PRISM_WORKER_TOKEN)");
+  app.add_option("--read-token-file", read_file,
+                 "file holding the reader token that every GET but /healthz then needs (default: $PRISM_READ_TOKEN; "
+                 "none: reads are open)");
   app.add_option("--lease-seconds", lease_s, "job lease; workers heartbeat every third of it")->check(CLI::Range(0.1, 86400.0))->capture_default_str();
   app.add_option("--backoff-seconds", backoff_s, "retry back-off base: attempt n waits base * 2^(n-1)")->check(CLI::Range(0.0, 86400.0))->capture_default_str();
   app.add_option("--backoff-max-seconds", backoff_max_s, "cap of the retry back-off")->check(CLI::Range(0.0, 86400.0))->capture_default_str();
@@ -52,6 +55,8 @@ int main(int argc, char** argv) {
   cfg.api.submit_token = submit_file.empty() ? Env("PRISM_SUBMIT_TOKEN") : ReadTokenFile(submit_file, &err);
   if (!err.empty()) { std::cerr << "prism-server: " << err << "\n"; return 2; }
   cfg.api.worker_token = worker_file.empty() ? Env("PRISM_WORKER_TOKEN") : ReadTokenFile(worker_file, &err);
+  if (!err.empty()) { std::cerr << "prism-server: " << err << "\n"; return 2; }
+  cfg.api.read_token = read_file.empty() ? Env("PRISM_READ_TOKEN") : ReadTokenFile(read_file, &err);
   if (!err.empty()) { std::cerr << "prism-server: " << err << "\n"; return 2; }
   cfg.api.max_body_bytes = static_cast<size_t>(max_body_kib) * 1024;
   cfg.store.lease_ms = static_cast<int64_t>(lease_s * 1000);

@@ -1,10 +1,13 @@
 #include "server/results.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <optional>
+#include <set>
 #include <tuple>
 
+#include "common/results/outcomes.h"
 #include "common/stats/stats.h"
 
 namespace prism::server {
@@ -12,105 +15,61 @@ namespace {
 
 using nlohmann::json;
 
-struct CellKey {
-  std::string task, method;
-  std::optional<int64_t> k;
-  std::optional<double> s;
-  auto Tie() const { return std::tie(task, method, k, s); }
-  bool operator<(const CellKey& o) const { return Tie() < o.Tie(); }
-  bool operator==(const CellKey& o) const { return Tie() == o.Tie(); }
-};
-
-struct Cell {
-  CellKey key;
-  std::map<int64_t, std::map<int, bool>> outcomes;  // seed -> episode -> success
-  std::vector<double> ms_per_plan;
-  double Rate(int64_t seed) const {
-    const auto& eps = outcomes.at(seed);
-    int ok = 0;
-    for (const auto& [_, s] : eps) ok += s;
-    return eps.empty() ? 0.0 : static_cast<double>(ok) / eps.size();
-  }
-};
-
-json Opt(const std::optional<int64_t>& v) { return v ? json(*v) : json(nullptr); }
+json Opt(const std::optional<int>& v) { return v ? json(*v) : json(nullptr); }
 json Opt(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
 
-const Cell* FindBaseline(const std::map<CellKey, Cell>& cells, const Cell& cell, const std::string& baseline) {
-  const Cell* any = nullptr;
-  for (const auto& [key, c] : cells) {
-    if (key.task != cell.key.task || key.method != baseline || key.k != cell.key.k) continue;
-    if (key.s == cell.key.s) return &c;
-    if (!any) any = &c;
+const std::pair<const CellKey, CellOutcomes>* FindBaseline(const OutcomeTable& table, const CellKey& cell,
+                                                             const std::string& baseline) {
+  const std::pair<const CellKey, CellOutcomes>* any = nullptr;
+  for (const auto& entry : table.cells()) {
+    const CellKey& key = entry.first;
+    if (key.task != cell.task || key.method != baseline || key.k != cell.k) continue;
+    if (key.s == cell.s) return &entry;
+    if (!any) any = &entry;
   }
   return any;
 }
 
-json Compare(const Cell& cell, const Cell& base) {
-  json out = {{"baseline", {{"method", base.key.method}, {"K", Opt(base.key.k)}, {"s", Opt(base.key.s)}}}};
-  std::vector<double> a, b;
-  int discordant_b = 0, discordant_c = 0, matched_episodes = 0;
-  for (const auto& [seed, eps] : cell.outcomes) {
-    auto it = base.outcomes.find(seed);
-    if (it == base.outcomes.end()) continue;
-    a.push_back(cell.Rate(seed));
-    b.push_back(base.Rate(seed));
-    for (const auto& [e, success] : eps) {
-      auto jt = it->second.find(e);
-      if (jt == it->second.end()) continue;
-      ++matched_episodes;
-      if (success && !jt->second) ++discordant_b;
-      if (!success && jt->second) ++discordant_c;
-    }
-  }
-  json t = {{"matched_seeds", a.size()}};
-  if (auto r = PairedTTest(a, b); r.ok()) {
-    t["mean_diff"] = r->mean_diff;
-    t["std_diff"] = r->std_diff;
-    t["t"] = r->t ? json(*r->t) : json(nullptr);
-    t["df"] = r->df;
-    t["p_value"] = r->p_value;
+json CompareJson(const CellOutcomes& cell, const CellKey& base_key, const CellOutcomes& base) {
+  const Comparison c = Compare(cell, base);
+  json out = {{"baseline", {{"method", base_key.method}, {"K", Opt(base_key.k)}, {"s", Opt(base_key.s)}}}};
+  json t = {{"matched_seeds", c.seeds}};
+  if (c.t) {
+    t["mean_diff"] = c.t->mean_diff;
+    t["std_diff"] = c.t->std_diff;
+    t["t"] = c.t->t ? json(*c.t->t) : json(nullptr);
+    t["df"] = c.t->df;
+    t["p_value"] = c.t->p_value;
   } else {
-    double diff = 0;
-    for (size_t i = 0; i < a.size(); ++i) diff += a[i] - b[i];
-    t["mean_diff"] = a.empty() ? json(nullptr) : json(diff / a.size());
+    t["mean_diff"] = c.seeds == 0 ? json(nullptr) : json(c.diff);
     t["t"] = nullptr;
     t["p_value"] = nullptr;
     t["note"] = "a paired t-test needs at least 2 seeds present in both cells";
   }
   out["paired_t"] = t;
-  const McNemarResult m = McNemarExact(discordant_b, discordant_c);
-  out["mcnemar"] = {{"matched_episodes", matched_episodes},
-                    {"cell_only_successes", m.b},
-                    {"baseline_only_successes", m.c},
-                    {"p_value", m.p_value}};
+  out["mcnemar"] = {{"matched_episodes", c.episodes},
+                    {"cell_only_successes", c.mcnemar.b},
+                    {"baseline_only_successes", c.mcnemar.c},
+                    {"p_value", c.mcnemar.p_value}};
   return out;
 }
 
 }  // namespace
 
 json AggregateResults(const std::vector<EpisodeRow>& rows, const std::string& baseline) {
-  std::map<CellKey, Cell> cells;
+  OutcomeTable table;
   for (const EpisodeRow& r : rows) {
-    CellKey key{r.task, r.method, r.k, r.s};
-    Cell& c = cells[key];
-    c.key = key;
-    c.outcomes[r.seed][r.episode] = r.success;
-    c.ms_per_plan.push_back(r.ms_per_plan);
+    CellKey key{r.task, r.method, std::nullopt, r.s, "{}"};
+    if (r.k) key.k = static_cast<int>(*r.k);
+    // median_ms_per_plan counts every stored episode (a real episode always plans at least once).
+    table.Add(key, r.seed, r.episode, r.success, std::max(1, r.plan_calls), r.ms_per_plan, 0.0, r.models_sha256);
   }
   json out = json::array();
-  for (const auto& [key, cell] : cells) {
+  for (const auto& [key, cell] : table.cells()) {
     json per_seed = json::array();
-    std::vector<double> rates;
-    int64_t episodes = 0, successes = 0;
-    for (const auto& [seed, eps] : cell.outcomes) {
-      const double rate = cell.Rate(seed);
-      rates.push_back(rate);
-      episodes += static_cast<int64_t>(eps.size());
-      for (const auto& [_, s] : eps) successes += s;
-      per_seed.push_back({{"seed", seed}, {"success_rate", rate}, {"episodes", eps.size()}});
-    }
-    const MeanStd ms = ComputeMeanStd(rates);
+    for (int64_t seed : cell.Seeds())
+      per_seed.push_back({{"seed", seed}, {"success_rate", cell.SeedRate(seed)}, {"episodes", cell.SeedEpisodes(seed)}});
+    const MeanStd ms = cell.Rate();
     json c = {{"task", key.task},
               {"method", key.method},
               {"K", Opt(key.k)},
@@ -119,12 +78,14 @@ json AggregateResults(const std::vector<EpisodeRow>& rows, const std::string& ba
               {"seeds", ms.n},
               {"mean", ms.mean},
               {"std", ms.std},
-              {"episodes", episodes},
-              {"successes", successes},
+              {"episodes", cell.Episodes()},
+              {"successes", cell.Successes()},
               {"median_ms_per_plan", Median(cell.ms_per_plan)},
+              {"models_sha256", std::vector<std::string>(cell.models_sha256.begin(), cell.models_sha256.end())},
+              {"mixed_weights", cell.models_sha256.size() > 1},
               {"comparison", nullptr}};
     if (key.method != baseline)
-      if (const Cell* base = FindBaseline(cells, cell, baseline)) c["comparison"] = Compare(cell, *base);
+      if (const auto* base = FindBaseline(table, key, baseline)) c["comparison"] = CompareJson(cell, base->first, base->second);
     out.push_back(std::move(c));
   }
   return {{"baseline", baseline}, {"cells", out}};
@@ -153,6 +114,7 @@ std::string ResultsTable(const json& results) {
                   cmp.is_null() ? "-" : num(cmp["paired_t"]["p_value"], "%.4f").c_str(),
                   cmp.is_null() ? "-" : num(cmp["mcnemar"]["p_value"], "%.4f").c_str());
     out += line;
+    if (c.value("mixed_weights", false)) out += "  ^ WARNING: this cell's episodes ran on different weights (see models_sha256)\n";
   }
   out += "baseline: " + results["baseline"].get<std::string>() + " (same task and K); success = mean over seeds\n";
   return out;

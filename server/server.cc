@@ -74,8 +74,12 @@ Status Server::Run() {
     std::filesystem::rename(tmp, config_.port_file);
   }
   const bool open = config_.api.submit_token.empty() || config_.api.worker_token.empty();
-  spdlog::info("event=listening address=http://{}:{} db={} lease_s={} auth={}", config_.host, port, config_.db_path,
-               config_.store.lease_ms / 1000.0, open ? "partly-open(loopback)" : "tokens");
+  if (config_.api.read_token.empty() && !IsLoopbackHost(config_.host))
+    spdlog::warn("event=reads_open address={} detail=\"every GET (sweeps, results, episodes, dashboard, metrics) is open to "
+                 "anyone who can reach this address: set PRISM_READ_TOKEN or --read-token-file to guard them\"",
+                 config_.host);
+  spdlog::info("event=listening address=http://{}:{} db={} lease_s={} auth={} reads={}", config_.host, port, config_.db_path,
+               config_.store.lease_ms / 1000.0, open ? "partly-open(loopback)" : "tokens", config_.api.read_token.empty() ? "open" : "token");
   // This thread reaps expired leases and is the only caller of http_.stop(): it sends the stop
   // once the server runs, so a Stop() that lands between bind and listen is never lost.
   reaper_ = std::thread([this] {

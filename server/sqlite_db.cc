@@ -80,6 +80,10 @@ std::optional<double> Statement::OptDouble(int c) const {
   return IsNull(c) ? std::nullopt : std::optional<double>(Double(c));
 }
 
+std::optional<std::string> Statement::OptText(int c) const {
+  return IsNull(c) ? std::nullopt : std::optional<std::string>(Text(c));
+}
+
 StatusOr<std::unique_ptr<Database>> Database::Open(const std::string& path, int busy_timeout_ms) {
   std::error_code ec;
   const auto parent = std::filesystem::path(path).parent_path();

@@ -53,6 +53,7 @@ class Statement {
   std::string Text(int column) const;
   std::optional<int64_t> OptInt(int column) const;
   std::optional<double> OptDouble(int column) const;
+  std::optional<std::string> OptText(int column) const;
 
  private:
   sqlite3* db_;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <set>
 #include <tuple>
 
@@ -98,20 +99,6 @@ class Checker {
 
 }  // namespace
 
-const std::vector<std::string>& SchemaTasks() {
-  static const std::vector<std::string> tasks = {"pusht", "cube"};
-  return tasks;
-}
-
-const std::vector<std::string>& SchemaMethods() {
-  static const std::vector<std::string> methods = [] {
-    std::vector<std::string> m;
-    for (Method x : AllMethods()) m.emplace_back(MethodName(x));
-    return m;
-  }();
-  return methods;
-}
-
 StatusOr<SweepPlan> ValidateAndPlan(const json& spec, const SweepLimits& limits, std::vector<FieldError>* errors) {
   const size_t errors_before = errors->size();
   Checker c(errors);
@@ -159,7 +146,7 @@ StatusOr<SweepPlan> ValidateAndPlan(const json& spec, const SweepLimits& limits,
     }
   }
 
-  json protocol = json::object();
+  contract::EvalProtocol protocol;
   if (spec.contains("protocol")) {
     const json& p = spec["protocol"];
     if (!p.is_object()) {
@@ -170,23 +157,24 @@ StatusOr<SweepPlan> ValidateAndPlan(const json& spec, const SweepLimits& limits,
           c.Fail("/protocol/" + key, "unknown protocol field (known: goal_offset, budget)");
           continue;
         }
-        if (c.Integer(v, "/protocol/" + key, 1, key == "budget" ? 100000 : 10000)) protocol[key] = v;
+        if (c.Integer(v, "/protocol/" + key, 1, key == "budget" ? 100000 : 10000)) (void)protocol.ApplyJson({{key, v}});
       }
     }
   }
 
-  json models = json::object();
+  std::map<std::string, contract::ModelRef> models;
   if (spec.contains("models")) {
     const json& m = spec["models"];
     if (!m.is_object()) {
-      c.Fail("/models", "must be an object {task: model directory}, got " + TypeName(m));
+      c.Fail("/models", "must be an object {task: model-set name or {\"name\", \"sha256\"}}, got " + TypeName(m));
     } else {
-      for (const auto& [task, dir] : m.items()) {
-        if (!c.Enum(json(task), "/models/" + task, SchemaTasks(), "task")) continue;
-        if (!dir.is_string() || dir.get<std::string>().empty() || dir.get<std::string>().size() > 4096)
-          c.Fail("/models/" + task, "must be a directory path (non-empty string), got " + dir.dump());
+      for (const auto& [task, ref] : m.items()) {
+        if (!c.Enum(json(task), "/models/" + task, contract::TaskNames(), "task")) continue;
+        auto parsed = contract::ModelRef::FromJson(ref);
+        if (!parsed.ok())
+          c.Fail("/models/" + task, parsed.status().message());
         else
-          models[task] = dir;
+          models[task] = *parsed;
       }
     }
   }
@@ -203,9 +191,9 @@ StatusOr<SweepPlan> ValidateAndPlan(const json& spec, const SweepLimits& limits,
     if (!g.contains("task")) c.Fail("/grid/task", "is required: a task name or a list of them");
     if (!g.contains("method")) c.Fail("/grid/method", "is required: a method name or a list of them");
     if (g.contains("task"))
-      tasks = c.Axis(g["task"], "/grid/task", [&](const json& v, const std::string& p) { return c.Enum(v, p, SchemaTasks(), "task"); });
+      tasks = c.Axis(g["task"], "/grid/task", [&](const json& v, const std::string& p) { return c.Enum(v, p, contract::TaskNames(), "task"); });
     if (g.contains("method"))
-      methods = c.Axis(g["method"], "/grid/method", [&](const json& v, const std::string& p) { return c.Enum(v, p, SchemaMethods(), "method"); });
+      methods = c.Axis(g["method"], "/grid/method", [&](const json& v, const std::string& p) { return c.Enum(v, p, contract::MethodNames(), "method"); });
     if (g.contains("K"))
       ks = c.Axis(g["K"], "/grid/K", [&](const json& v, const std::string& p) { return c.Integer(v, p, 1, 65536); });
     else
@@ -244,10 +232,9 @@ StatusOr<SweepPlan> ValidateAndPlan(const json& spec, const SweepLimits& limits,
       const Method method = ParseMethod(m.get<std::string>()).value();
       for (const json& kj : ks)
         for (const json& sj : scales) {
-          std::optional<int> k;
-          std::optional<double> s;
-          if (MethodUsesSamples(method)) k = kj.get<int>();
-          if (MethodUsesPrior(method) && method != Method::kBc) s = sj.get<double>();
+          const contract::CellAxes axes = contract::AxesOf(method, kj.get<int>(), sj.get<double>());
+          const std::optional<int> k = axes.k;
+          const std::optional<double> s = axes.s;
           if (!seen.insert({t.get<std::string>(), m.get<std::string>(), k.value_or(-1), s.value_or(-1)}).second) continue;
           PlannerConfig cfg = base;
           if (k) cfg.samples = *k;
@@ -259,24 +246,17 @@ StatusOr<SweepPlan> ValidateAndPlan(const json& spec, const SweepLimits& limits,
           ++plan.cells;
           for (const json& seed : seeds)
             for (int first = 0; first < episodes; first += batch) {
-              JobSpec j;
+              contract::JobSpec j;
               j.task = t.get<std::string>();
-              j.method = m.get<std::string>();
+              j.method = method;
               j.k = k;
               j.s = s;
               j.seed = seed.get<int64_t>();
               j.first_episode = first;
               j.episodes = std::min(batch, episodes - first);
-              j.payload = {{"task", j.task},
-                           {"method", j.method},
-                           {"K", k ? json(*k) : json(nullptr)},
-                           {"s", s ? json(*s) : json(nullptr)},
-                           {"seed", j.seed},
-                           {"first_episode", j.first_episode},
-                           {"episodes", j.episodes},
-                           {"planner", cfg.ToJson()},
-                           {"protocol", protocol},
-                           {"models", models.contains(j.task) ? models[j.task] : json(nullptr)}};
+              j.planner = cfg;
+              j.protocol = protocol;
+              if (auto it = models.find(j.task); it != models.end()) j.models = it->second;
               plan.episodes_total += j.episodes;
               plan.jobs.push_back(std::move(j));
             }

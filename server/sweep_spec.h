@@ -7,8 +7,10 @@
 // them all in one go.
 //
 // Expansion: the cells are task x method x K x s, with meaningless axes
-// dropped (bc ignores K and s; methods without a prior ignore s) and the
-// duplicates this creates removed. Each cell runs every seed; each seed's
+// dropped by the contract's axis rule (contract::AxesOf: bc ignores K and s;
+// methods without a prior scale ignore s) and the duplicates this creates removed.
+// A "models" entry per task is a model-set name or {"name", "sha256"}
+// (common/contract/model_ref.h), never a path. Each cell runs every seed; each seed's
 // `episodes` episodes are split into jobs of `batch` episodes. Job (cell,
 // seed, first_episode) always runs the same episodes (EvalOptions.seed = seed,
 // first_episode = the batch start), whoever runs it.
@@ -21,6 +23,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/contract/job_spec.h"
 #include "common/util/status.h"
 
 namespace prism::server {
@@ -37,16 +40,6 @@ struct SweepLimits {
   int default_max_attempts = 3;  // claims per job when the spec has no "max_attempts"
 };
 
-struct JobSpec {
-  std::string task;
-  std::string method;
-  std::optional<int> k;     // absent for bc
-  std::optional<double> s;  // absent for methods without a prior
-  int64_t seed = 0;
-  int first_episode = 0;
-  int episodes = 0;
-  nlohmann::json payload;  // what the worker receives (see docs/api.md, "job")
-};
 
 struct SweepPlan {
   std::string name;
@@ -54,12 +47,10 @@ struct SweepPlan {
   int cells = 0;
   int64_t episodes_total = 0;
   int max_attempts = 3;
-  std::vector<JobSpec> jobs;
+  std::vector<contract::JobSpec> jobs;  // stored as JobSpec::ToJson(), the payload a worker receives
 };
 
-// The task and method names the schema allows (its enums).
-const std::vector<std::string>& SchemaTasks();
-const std::vector<std::string>& SchemaMethods();
+// The task and method names the schema allows (its enums): contract::TaskNames() and MethodNames().
 
 // Validates `spec` and expands its grid. On any problem returns InvalidArgument
 // (message: the first problem) and appends every problem to *errors.

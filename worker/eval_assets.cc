@@ -99,15 +99,38 @@ StatusOr<const EpisodeDataset*> EvalAssets::EvalSet(const std::string& task) {
   return out;
 }
 
-StatusOr<ModelBundle> EvalAssets::Models(const std::string& task, const std::string& dir_override, bool need_prior) {
-  const std::string dir = dir_override.empty() ? (std::filesystem::path(options_.models_dir) / task).string() : dir_override;
-  const std::string key = dir + (need_prior ? "#prior" : "");
+nlohmann::json LoadedModels::ToJson() const {
+  nlohmann::json j = digest.ToJson();
+  j["name"] = name;
+  return j;
+}
+
+StatusOr<LoadedModels> EvalAssets::Models(const contract::ModelRef& ref, bool need_prior) {
+  PRISM_RETURN_IF_ERROR(contract::ValidateModelSetName(ref.name));
+  const std::string key = ref.name + (need_prior ? "#prior" : "");
   std::lock_guard lock(mu_);
-  if (auto it = models_.find(key); it != models_.end()) return it->second;
-  auto b = ModelBundle::Load(dir, need_prior);
-  if (!b.ok()) return b.status().WithContext("models for task " + task + " (from '" + dir + "')");
-  models_[key] = *b;
-  return *b;
+  auto it = models_.find(key);
+  if (it == models_.end()) {
+    LoadedModels m;
+    m.name = ref.name;
+    m.dir = (std::filesystem::path(options_.models_dir) / ref.name).string();
+    const std::string what = "model set '" + ref.name + "' (" + m.dir + ")";
+    if (!std::filesystem::is_directory(m.dir))
+      return NotFound(what + " does not exist on this worker (--models-dir " + options_.models_dir + ")");
+    auto digest = contract::DigestModelSet(m.dir);
+    if (!digest.ok()) return digest.status().WithContext(what);
+    m.digest = *digest;
+    auto b = ModelBundle::Load(m.dir, need_prior);
+    if (!b.ok()) return b.status().WithContext(what);
+    m.bundle = *b;
+    spdlog::info("event=models_loaded name={} dir={} sha256={}", m.name, m.dir, m.digest.sha256);
+    it = models_.emplace(key, std::move(m)).first;
+  }
+  if (ref.sha256 && *ref.sha256 != it->second.digest.sha256)
+    return FailedPrecondition("model set '" + ref.name + "' on this worker (" + it->second.dir + ") has digest " +
+                              it->second.digest.sha256 + ", but the sweep pins " + *ref.sha256 +
+                              ": the worker's weight files differ from the ones the sweep asks for");
+  return it->second;
 }
 
 }  // namespace prism::worker

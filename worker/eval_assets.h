@@ -9,8 +9,11 @@
 // file on every machine. An existing file whose seed or episode count differs
 // from the flags is refused (delete it or pass matching flags).
 //
-// Models: <dir>/wm.safetensors (+ prior.safetensors when the method uses the
-// prior); dir is the sweep's "models" entry for the task, else <models_dir>/<task>.
+// Models: a job names a model set (common/contract/model_ref.h), loaded from
+// <models_dir>/<name>/wm.safetensors (+ prior.safetensors when the method uses the
+// prior); without a name, the set named after the task. The files' SHA-256 digests
+// are taken when a set is first loaded, kept with it, checked against a job's pin
+// and reported with every job that used them.
 #pragma once
 
 #include <map>
@@ -20,6 +23,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/contract/model_ref.h"
 #include "common/dataset/episode_dataset.h"
 #include "common/evaluation/evaluation.h"
 
@@ -37,13 +41,24 @@ struct AssetOptions {
   int collect_threads = 1;
 };
 
+// A loaded model set and the digests of the files it was loaded from.
+struct LoadedModels {
+  std::string name;  // the model-set name
+  std::string dir;   // <models_dir>/<name>
+  ModelBundle bundle;
+  contract::ModelSetDigest digest;
+  // {"name", "sha256" (the set digest), "files": {file: sha256}}: what a completed job reports.
+  nlohmann::json ToJson() const;
+};
+
 class EvalAssets {
  public:
   explicit EvalAssets(AssetOptions options) : options_(std::move(options)) {}
 
   StatusOr<const EpisodeDataset*> EvalSet(const std::string& task);
-  // `dir_override`: the sweep's models entry (empty: <models_dir>/<task>).
-  StatusOr<ModelBundle> Models(const std::string& task, const std::string& dir_override, bool need_prior);
+  // The model set `ref` names under --models-dir. A pinned digest that differs from the files' is
+  // FailedPrecondition naming both digests.
+  StatusOr<LoadedModels> Models(const contract::ModelRef& ref, bool need_prior);
   // {"path", "seed", "episodes", "frames", "image_size"} of a loaded set.
   nlohmann::json Describe(const EpisodeDataset& data) const;
   std::string EvalSetPath(const std::string& task) const;
@@ -53,7 +68,7 @@ class EvalAssets {
   AssetOptions options_;
   std::mutex mu_;
   std::map<std::string, std::unique_ptr<EpisodeDataset>> sets_;
-  std::map<std::string, ModelBundle> models_;
+  std::map<std::string, LoadedModels> models_;  // by name (+ "#prior")
 };
 
 }  // namespace prism::worker

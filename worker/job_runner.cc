@@ -3,31 +3,34 @@
 #include <chrono>
 
 #include "common/evaluation/evaluation.h"
+#include "common/contract/job_spec.h"
 #include "common/planning/method.h"
 
 namespace prism::worker {
 
 using nlohmann::json;
 
-StatusOr<JobOutput> RunJob(const json& spec, EvalAssets& assets, int threads, const std::function<bool()>& interrupt) {
+StatusOr<JobOutput> RunJob(const json& payload, EvalAssets& assets, int threads, const std::function<bool()>& interrupt) {
   const auto t0 = std::chrono::steady_clock::now();
-  for (const char* key : {"task", "method", "seed", "first_episode", "episodes", "planner"})
-    if (!spec.contains(key)) return InvalidArgument(std::string("job spec lacks \"") + key + "\"");
+  PRISM_ASSIGN_OR_RETURN(const contract::JobSpec spec, contract::JobSpec::FromJson(payload));
   EvalOptions o;
-  o.task = spec["task"].get<std::string>();
-  PRISM_ASSIGN_OR_RETURN(o.method, ParseMethod(spec["method"].get<std::string>()));
-  PRISM_RETURN_IF_ERROR(o.planner.ApplyJson(spec["planner"]));
-  if (spec.contains("protocol") && !spec["protocol"].empty()) PRISM_RETURN_IF_ERROR(o.protocol.ApplyJson(spec["protocol"]));
-  o.seed = spec["seed"].get<uint64_t>();
+  o.task = spec.task;
+  o.method = spec.method;
+  o.planner = spec.planner;
+  o.protocol = spec.protocol;
+  o.seed = static_cast<uint64_t>(spec.seed);
   o.threads = std::max(1, threads);
   o.progress = false;
-  const int first = spec["first_episode"].get<int>(), count = spec["episodes"].get<int>();
+  const int first = spec.first_episode, count = spec.episodes;
 
   PRISM_ASSIGN_OR_RETURN(const EpisodeDataset* data, assets.EvalSet(o.task));
   ModelBundle models;
+  json models_used = nullptr;
   if (!MethodIsOracle(o.method)) {
-    const std::string dir = spec.contains("models") && spec["models"].is_string() ? spec["models"].get<std::string>() : "";
-    PRISM_ASSIGN_OR_RETURN(models, assets.Models(o.task, dir, MethodUsesPrior(o.method)));
+    const contract::ModelRef ref = spec.models.value_or(contract::ModelRef{spec.task, std::nullopt});
+    PRISM_ASSIGN_OR_RETURN(LoadedModels loaded, assets.Models(ref, MethodUsesPrior(o.method)));
+    models = loaded.bundle;
+    models_used = loaded.ToJson();
   }
   JobOutput out;
   for (int start = first; start < first + count; start += o.threads) {
@@ -40,6 +43,7 @@ StatusOr<JobOutput> RunJob(const json& spec, EvalAssets& assets, int threads, co
   out.run = {{"eval_set", assets.Describe(*data)},
              {"protocol", o.protocol.ToJson()},
              {"threads", o.threads},
+             {"models", models_used},
              {"git_commit", PRISM_GIT_COMMIT},
              {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
   return out;

@@ -23,8 +23,11 @@ struct JobOutput {
   nlohmann::json run;                                // eval set, protocol, threads, commit, seconds
 };
 
+// `payload` is the job as the server stored it (common/contract/job_spec.h); one that does not
+// parse is InvalidArgument with the parser's message, and the worker fails the job with it. The
+// output's run info names the model set and the SHA-256 digests of the files the episodes used.
 // Returns kUnavailable "interrupted" when `interrupt()` became true mid-job.
-StatusOr<JobOutput> RunJob(const nlohmann::json& spec, EvalAssets& assets, int threads,
+StatusOr<JobOutput> RunJob(const nlohmann::json& payload, EvalAssets& assets, int threads,
                            const std::function<bool()>& interrupt);
 
 }  // namespace prism::worker

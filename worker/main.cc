@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
   app.add_option("--name", o.name, "worker name shown in the job table (default host:pid)");
   app.add_option("--poll-ms", o.poll_ms, "wait between claims while the queue is empty")->check(CLI::Range(10, 600000))->capture_default_str();
   app.add_option("--data-dir", o.assets.data_dir, "evaluation sets: <dir>/<task>-eval.h5 (made here when missing)")->capture_default_str();
-  app.add_option("--models-dir", o.assets.models_dir, "models: <dir>/<task>/wm.safetensors, prior.safetensors")->capture_default_str();
+  app.add_option("--models-dir", o.assets.models_dir, "model sets: <dir>/<name>/wm.safetensors, prior.safetensors (a sweep names a set; the default set of a task is named after the task)")->capture_default_str();
   app.add_option("--eval-episodes", o.assets.eval_episodes, "episodes of a generated evaluation set (an existing one must match)")->check(CLI::Range(1, 1000000))->capture_default_str();
   app.add_option("--eval-seed", o.assets.eval_seed, "seed of a generated evaluation set (an existing one must match)")->capture_default_str();
   app.add_option("--eval-recipe", o.assets.eval_recipe, "collection recipe of a generated evaluation set (v1, v2)")

@@ -2,6 +2,8 @@
 
 #include <httplib.h>
 
+#include "common/contract/field_reader.h"
+
 namespace prism::worker {
 
 using nlohmann::json;
@@ -41,15 +43,17 @@ StatusOr<std::optional<Lease>> ServerClient::Claim(const std::string& worker_nam
   int status = 0;
   PRISM_ASSIGN_OR_RETURN(json j, Post("/v1/jobs/claim", {{"worker", worker_name}}, &status));
   if (status == 204) return std::optional<Lease>();
-  if (j.is_discarded() || !j.contains("id") || !j.contains("lease_token") || !j.contains("spec"))
-    return Internal("claim: malformed response from the server");
+  if (j.is_discarded()) return Internal("claim: the server's response is not JSON");
+  contract::FieldReader r(j, "claim response");
   Lease l;
-  l.job_id = j["id"].get<int64_t>();
-  l.sweep_id = j.value("sweep_id", int64_t{0});
-  l.attempt = j.value("attempt", 1);
-  l.token = j["lease_token"].get<std::string>();
-  l.lease_seconds = j.value("lease_seconds", 60.0);
-  l.spec = j["spec"];
+  l.job_id = r.Int("id", 1, INT64_MAX);
+  l.sweep_id = r.OptionalInt("sweep_id", 0, INT64_MAX).value_or(0);
+  l.attempt = static_cast<int>(r.OptionalInt("attempt", 1, 1000000).value_or(1));
+  l.token = r.String("lease_token", 256);
+  l.lease_seconds = r.OptionalNumber("lease_seconds", 0.001, 1e9).value_or(60.0);
+  if (const json* spec = r.Member("spec")) l.spec = *spec;
+  else r.Fail(Internal("claim response lacks \"spec\""));
+  if (!r.status().ok()) return Internal("claim: malformed response from the server: " + r.status().message());
   return std::optional<Lease>(std::move(l));
 }
 

@@ -7,6 +7,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/contract/job_spec.h"
 #include "worker/job_runner.h"
 
 namespace prism::worker {
@@ -69,9 +70,13 @@ int Worker::Run() {
 }
 
 void Worker::RunLease(ServerClient& client, const Lease& lease) {
-  spdlog::info("event=job_start job={} sweep={} attempt={} task={} method={} seed={} first={} episodes={}", lease.job_id,
-               lease.sweep_id, lease.attempt, lease.spec.value("task", "?"), lease.spec.value("method", "?"),
-               lease.spec.value("seed", int64_t{-1}), lease.spec.value("first_episode", -1), lease.spec.value("episodes", -1));
+  if (auto spec = contract::JobSpec::FromJson(lease.spec); spec.ok())
+    spdlog::info("event=job_start job={} sweep={} attempt={} task={} method={} seed={} first={} episodes={}", lease.job_id,
+                 lease.sweep_id, lease.attempt, spec->task, MethodName(spec->method), spec->seed, spec->first_episode,
+                 spec->episodes);
+  else
+    spdlog::warn("event=job_start job={} sweep={} attempt={} payload_error=\"{}\"", lease.job_id, lease.sweep_id, lease.attempt,
+                 spec.status().message());
   std::atomic<bool> lease_lost{false}, done{false};
   std::mutex hb_mu;
   std::condition_variable hb_cv;
@@ -105,7 +110,13 @@ void Worker::RunLease(ServerClient& client, const Lease& lease) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(options_.test_delay_ms);
     while (!Stopping() && !lease_lost && std::chrono::steady_clock::now() < until) WaitOrStop(20);
   }
-  auto out = RunJob(lease.spec, assets_, options_.threads, [&] { return Stopping() || lease_lost.load(); });
+  // No exception may end the worker: whatever a job throws fails that job, and the loop goes on.
+  StatusOr<JobOutput> out = Internal("job not run");
+  try {
+    out = RunJob(lease.spec, assets_, options_.threads, [&] { return Stopping() || lease_lost.load(); });
+  } catch (const std::exception& e) {
+    out = Internal(std::string("job threw: ") + e.what());
+  }
   stop_heartbeat();
 
   if (lease_lost) {

@@ -12,19 +12,6 @@
 
 namespace prism {
 
-nlohmann::json EpisodeRecord::ToJson() const {
-  return {{"episode", episode},
-          {"start_row", start_row},
-          {"goal_row", goal_row},
-          {"success", success},
-          {"steps_to_success", steps_to_success < 0 ? nlohmann::json(nullptr) : nlohmann::json(steps_to_success)},
-          {"steps", steps},
-          {"final_distance", final_distance},
-          {"plan_calls", plan_calls},
-          {"ms_per_plan", plan_calls ? plan_ms_total / plan_calls : 0.0},
-          {"prior_ms_per_plan", plan_calls ? prior_ms_total / plan_calls : 0.0}};
-}
-
 Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const StartGoal& sg,
                   const EvalProtocol& protocol, uint64_t episode_key, EpisodeRecord* out, Episode* recording) {
   out->start_row = sg.start_row;
@@ -60,6 +47,7 @@ Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const 
     recording->image_size = data.image_size();
   }
   const int every = std::max(1, policy.observe_every());
+  double plan_ms_total = 0, prior_ms_total = 0;
   for (int t = 0; t < protocol.budget; ++t) {
     if (size > 0 && t % every == 0) {
       PRISM_RETURN_IF_ERROR(task.Render(size, &obs));
@@ -71,8 +59,8 @@ Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const 
       if (actions.cols() == 0 || actions.rows() != task.action_dim())
         return Internal("policy returned an empty or malformed action chunk");
       ++out->plan_calls;
-      out->plan_ms_total += stats.plan_ms;
-      out->prior_ms_total += stats.prior_ms;
+      plan_ms_total += stats.plan_ms;
+      prior_ms_total += stats.prior_ms;
       next = 0;
     }
     if (recording) PRISM_RETURN_IF_ERROR(record(actions.col(next).data()));
@@ -85,6 +73,8 @@ Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const 
     }
   }
   out->final_distance = task.Distance(goal.state);
+  out->ms_per_plan = out->plan_calls ? plan_ms_total / out->plan_calls : 0.0;
+  out->prior_ms_per_plan = out->plan_calls ? prior_ms_total / out->plan_calls : 0.0;
   if (recording) {
     PRISM_RETURN_IF_ERROR(record(nullptr));
     recording->expert_success = out->success;
@@ -173,7 +163,7 @@ StatusOr<EvalResult> RunEvaluation(const EvalOptions& o, const EpisodeDataset& d
   for (const auto& r : result.records) {
     ok += r.success;
     calls += r.plan_calls;
-    ms += r.plan_ms_total;
+    ms += r.ms_per_plan * r.plan_calls;
   }
   result.success_rate = static_cast<double>(ok) / o.episodes;
   result.ms_per_plan_mean = calls ? ms / calls : 0;

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/dataset/episode_dataset.h"
+#include "common/contract/episode_record.h"
 #include "common/evaluation/protocol.h"
 #include "common/nn/prior_head.h"
 #include "common/nn/world_model.h"
@@ -26,19 +27,8 @@
 
 namespace prism {
 
-struct EpisodeRecord {
-  int episode = 0;          // index within the seed's episode list
-  int64_t start_row = 0;    // evaluation-set rows of the start and goal frames
-  int64_t goal_row = 0;
-  bool success = false;
-  int steps_to_success = -1;  // env steps until the first success, -1 if none
-  int steps = 0;              // env steps executed
-  double final_distance = 0;  // Task::Distance to the goal at the end
-  int plan_calls = 0;
-  double plan_ms_total = 0;   // time inside Policy::Act
-  double prior_ms_total = 0;
-  nlohmann::json ToJson() const;
-};
+// One evaluated episode (common/contract/episode_record.h: the form workers report and the server stores).
+using contract::EpisodeRecord;
 
 // With `recording`, every executed step is also stored as a dataset episode (the
 // frame rendered at data.image_size(), the raw action, the observation and simulator

@@ -6,20 +6,6 @@
 
 namespace prism {
 
-Status EvalProtocol::ApplyJson(const nlohmann::json& j) {
-  if (!j.is_object()) return InvalidArgument("protocol must be a JSON object");
-  EvalProtocol p = *this;
-  for (const auto& [k, v] : j.items()) {
-    if (k != "goal_offset" && k != "budget")
-      return InvalidArgument("unknown protocol field '" + k + "' (known: goal_offset, budget)");
-    if (!v.is_number_integer() || v.get<int64_t>() < 1 || v.get<int64_t>() > 100000)
-      return InvalidArgument("protocol." + k + " must be an integer in [1, 100000]");
-    (k == "goal_offset" ? p.goal_offset : p.budget) = v.get<int>();
-  }
-  *this = p;
-  return Status::Ok();
-}
-
 StatusOr<std::vector<StartGoal>> ChooseStartGoals(const EpisodeDataset& data, const EvalProtocol& protocol,
                                                   uint64_t seed, int count) {
   std::vector<StartGoal> eligible;

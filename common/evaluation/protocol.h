@@ -15,17 +15,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/contract/eval_protocol.h"
 #include "common/dataset/episode_dataset.h"
 #include "common/util/status.h"
 
 namespace prism {
 
-struct EvalProtocol {
-  int goal_offset = 25;
-  int budget = 50;
-  Status ApplyJson(const nlohmann::json& j);  // {"goal_offset": .., "budget": ..}
-  nlohmann::json ToJson() const { return {{"goal_offset", goal_offset}, {"budget", budget}}; }
-};
+using contract::EvalProtocol;  // goal_offset, budget (common/contract/eval_protocol.h)
 
 struct StartGoal {
   int64_t start_row = 0;

@@ -68,6 +68,8 @@ bool MethodUsesWorldModel(Method m) { return m != Method::kBc && !MethodIsOracle
 bool MethodIsOracle(Method m) { return m == Method::kOracleMppi || m == Method::kOracleCem; }
 bool MethodUsesSamples(Method m) { return m != Method::kBc; }
 
+bool MethodUsesPriorScale(Method m) { return MethodUsesPrior(m) && m != Method::kBc; }
+
 std::string_view InitModeName(InitMode m) {
   switch (m) {
     case InitMode::kNone: return "none";

@@ -37,6 +37,7 @@ bool MethodUsesPrior(Method m);       // bc, mppi_warm, prism_mppi, prism_cem
 bool MethodUsesWorldModel(Method m);  // every planner except bc and the oracles
 bool MethodIsOracle(Method m);        // oracle_mppi, oracle_cem: plan over the true simulator, need no models
 bool MethodUsesSamples(Method m);     // K matters (all but bc)
+bool MethodUsesPriorScale(Method m);  // s matters: the prior's std is scaled (mppi_warm, prism_mppi, prism_cem)
 std::string_view InitModeName(InitMode m);
 
 }  // namespace prism

@@ -4,11 +4,17 @@
 
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
+
+#include "common/contract/episode_record.h"
+#include "common/contract/job_spec.h"
+#include "common/results/outcomes.h"
 #include "experiments/experiment_file.h"
 #include "experiments/nightly.h"
-#include "experiments/outcomes.h"
 #include "experiments/reproduction_report.h"
 #include "experiments/svg_plot.h"
+#include "server/job_store.h"
+#include "server/results.h"
 #include "server/sweep_spec.h"
 
 namespace prism::experiments {
@@ -18,8 +24,16 @@ using nlohmann::json;
 
 json Row(const std::string& task, const std::string& method, int K, double s, int seed, int episode, bool ok,
          double prior_ms = 0.1) {
+  contract::EpisodeRecord rec;  // the worker's record, as the server stores it
+  rec.episode = episode;
+  rec.success = ok;
+  rec.steps = ok ? 20 : 50;
+  rec.steps_to_success = ok ? 20 : -1;
+  rec.plan_calls = 2;
+  rec.ms_per_plan = 10.0;
+  rec.prior_ms_per_plan = prior_ms;
   json r = {{"task", task}, {"method", method}, {"seed", seed}, {"episode", episode}, {"success", ok},
-            {"plan_calls", 2}, {"ms_per_plan", 10.0}, {"record", {{"prior_ms_per_plan", prior_ms}}}};
+            {"plan_calls", 2}, {"ms_per_plan", 10.0}, {"record", rec.ToJson()}};
   r["K"] = method == "bc" ? json(nullptr) : json(K);
   r["s"] = (method == "mppi" || method == "cem" || method == "bc" || method == "oracle_mppi" || method == "oracle_cem") ? json(nullptr) : json(s);
   return r;
@@ -75,8 +89,8 @@ TEST(Outcomes, ComparePairsBySeedAndEpisode) {
   // a solves episodes 0-29 of 50, b solves 0-19: 10 discordant pairs per seed, all for a.
   Fill(t, "pusht", "prism_mppi", 32, 0.6);
   Fill(t, "pusht", "mppi", 32, 0.4);
-  const CellOutcomes* a = t.Find(MakeKey("pusht", "prism_mppi", 32));
-  const CellOutcomes* b = t.Find(MakeKey("pusht", "mppi", 32));
+  const CellOutcomes* a = t.Find(CellKey::Make("pusht", "prism_mppi", 32));
+  const CellOutcomes* b = t.Find(CellKey::Make("pusht", "mppi", 32));
   ASSERT_TRUE(a && b);
   const Comparison c = Compare(*a, *b);
   EXPECT_EQ(c.seeds, 3);
@@ -226,6 +240,88 @@ TEST(SvgPlot, DrawsEverySeriesAndReference) {
   EXPECT_EQ(n, 2u);
   EXPECT_NE(svg.find("1e4"), std::string::npos);
   EXPECT_NE(svg.find("stroke-dasharray"), std::string::npos);
+}
+
+// The server's /results and the report's numbers come from one results model: on a sweep cancelled partway, with
+// cells holding different episodes, the per-seed rates, means, paired t-test and McNemar agree exactly.
+TEST(ResultsModel, ServerResultsAndReportAgreeOnACancelledPartialSweep) {
+  const std::string dir = ::testing::TempDir() + "/prism_results_agree";
+  std::filesystem::remove_all(dir);
+  auto store = server::JobStore::Open(dir + "/prism.db", server::StoreOptions{});
+  ASSERT_TRUE(store.ok()) << store.status().ToString();
+  const json spec = {{"name", "agree"},
+                     {"grid", {{"task", "pusht"}, {"method", {"mppi", "prism_mppi"}}, {"K", 8}, {"seed", {0, 1, 2}}}},
+                     {"episodes", 8},
+                     {"batch", 1}};
+  std::vector<server::FieldError> errors;
+  auto plan = server::ValidateAndPlan(spec, server::SweepLimits{}, &errors);
+  ASSERT_TRUE(plan.ok()) << plan.status().ToString();
+  auto created = (*store)->CreateSweep(*plan, std::nullopt);
+  ASSERT_TRUE(created.ok());
+  // Finish a deterministic, uneven subset of the jobs (so the two cells hold different episodes), then cancel.
+  int finished = 0, left = 0;
+  for (;;) {
+    auto claim = (*store)->Claim("w");
+    ASSERT_TRUE(claim.ok());
+    if (!*claim) break;
+    auto job = contract::JobSpec::FromJson((*claim)->payload);
+    ASSERT_TRUE(job.ok()) << job.status().ToString();
+    const int e = job->first_episode, m = job->method == Method::kMppi ? 1 : 2;
+    if ((e * 7 + static_cast<int>(job->seed) * 3 + m) % 4 == 0) {
+      ++left;  // left running: the cancel finds it unfinished
+      continue;
+    }
+    contract::EpisodeRecord r;
+    r.episode = e;
+    r.success = (e * m + static_cast<int>(job->seed)) % 3 != 0;
+    r.steps = r.success ? 10 + e : 50;
+    r.steps_to_success = r.success ? r.steps : -1;
+    r.plan_calls = 2;
+    r.ms_per_plan = 5.0 + e;
+    ASSERT_TRUE((*store)->Complete((*claim)->id, (*claim)->lease_token, json::array({r.ToJson()}), json::object()).ok());
+    ++finished;
+  }
+  ASSERT_GT(left, 4);
+  ASSERT_GT(finished, 20);
+  ASSERT_TRUE((*store)->CancelSweep(created->id).ok());
+  auto rows = (*store)->SweepEpisodes(created->id);
+  ASSERT_TRUE(rows.ok());
+  ASSERT_EQ(static_cast<int>(rows->size()), finished);
+
+  const json results = server::AggregateResults(*rows, "mppi");
+  OutcomeTable report;  // what prism reproduce builds from GET /episodes
+  for (const auto& row : *rows) ASSERT_TRUE(report.AddEpisode(row.ToJson(), "{}").ok());
+  ASSERT_EQ(results["cells"].size(), report.cells().size());
+  bool partial_pairs = false;
+  for (const json& c : results["cells"]) {
+    const CellKey key = CellKey::Make(c["task"], c["method"], c["K"].get<int>(), c["s"].is_null() ? 1.0 : c["s"].get<double>());
+    const CellOutcomes* cell = report.Find(key);
+    ASSERT_NE(cell, nullptr) << key.ToString();
+    EXPECT_EQ(c["episodes"], cell->Episodes());
+    EXPECT_EQ(c["successes"], cell->Successes());
+    EXPECT_EQ(c["mean"].get<double>(), cell->Rate().mean);
+    EXPECT_EQ(c["std"].get<double>(), cell->Rate().std);
+    for (const json& ps : c["per_seed"]) {
+      EXPECT_EQ(ps["success_rate"].get<double>(), cell->SeedRate(ps["seed"].get<int64_t>()));
+      EXPECT_EQ(ps["episodes"], cell->SeedEpisodes(ps["seed"].get<int64_t>()));
+    }
+    if (c["method"] != "prism_mppi") continue;
+    const CellOutcomes* base = report.Find(CellKey::Make("pusht", "mppi", 8));
+    ASSERT_NE(base, nullptr);
+    const Comparison cmp = Compare(*cell, *base);
+    const json& r = c["comparison"];
+    EXPECT_EQ(r["mcnemar"]["matched_episodes"], cmp.episodes);
+    EXPECT_EQ(r["mcnemar"]["cell_only_successes"], cmp.mcnemar.b);
+    EXPECT_EQ(r["mcnemar"]["baseline_only_successes"], cmp.mcnemar.c);
+    EXPECT_EQ(r["mcnemar"]["p_value"].get<double>(), cmp.mcnemar.p_value);
+    EXPECT_EQ(r["paired_t"]["matched_seeds"], cmp.seeds);
+    ASSERT_TRUE(cmp.t.has_value());
+    EXPECT_EQ(r["paired_t"]["mean_diff"].get<double>(), cmp.t->mean_diff);
+    EXPECT_NEAR(r["paired_t"]["mean_diff"].get<double>(), cmp.diff, 1e-12);
+    EXPECT_EQ(r["paired_t"]["p_value"].get<double>(), cmp.t->p_value);
+    partial_pairs = cmp.episodes < cell->Episodes() || cmp.episodes < base->Episodes();
+  }
+  EXPECT_TRUE(partial_pairs) << "the cancelled sweep should leave episodes without a partner";
 }
 
 }  // namespace

@@ -27,7 +27,7 @@ gtest_discover_tests(prism_server_concurrency_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(prism_server_e2e_tests e2e_test.cc)
 target_include_directories(prism_server_e2e_tests PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(prism_server_e2e_tests PRIVATE prism_evaluation PkgConfig::TEST_HTTPLIB GTest::gtest_main)
+target_link_libraries(prism_server_e2e_tests PRIVATE prism_evaluation PkgConfig::TEST_HTTPLIB SQLite::SQLite3 GTest::gtest_main)
 target_compile_definitions(prism_server_e2e_tests PRIVATE ${PRISM_SERVICE_BINS})
 add_dependencies(prism_server_e2e_tests prism-server prism-worker)
 gtest_discover_tests(prism_server_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

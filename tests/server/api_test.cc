@@ -78,6 +78,18 @@ TEST_F(ApiTest, BadInputGetsProblemDetailsAndWritesNothing) {
       {"unknown planner field", R"({"name": "x", "grid": {"task": "pusht", "method": "mppi"}, "planner": {"iters": 3}})", 422},
       {"bad protocol", R"({"name": "x", "grid": {"task": "pusht", "method": "mppi"}, "protocol": {"budget": -5}})", 422},
       {"oversized body", huge, 413},
+      // Model references: a name under the worker's --models-dir, never a path.
+      {"models traversal", R"({"name": "x", "grid": {"task": "pusht", "method": "mppi"}, "models": {"pusht": "../../../../etc"}})", 422},
+      {"models absolute path", R"({"name": "x", "grid": {"task": "pusht", "method": "mppi"}, "models": {"pusht": "/etc"}})", 422},
+      {"models with a separator", R"({"name": "x", "grid": {"task": "pusht", "method": "mppi"}, "models": {"pusht": "a/b"}})", 422},
+      {"models parent", R"({"name": "x", "grid": {"task": "pusht", "method": "mppi"}, "models": {"pusht": ".."}})", 422},
+      {"models empty", R"({"name": "x", "grid": {"task": "pusht", "method": "mppi"}, "models": {"pusht": ""}})", 422},
+      {"models too long", R"({"name": "x", "grid": {"task": "pusht", "method": "mppi"}, "models": {"pusht": ")" + std::string(101, 'a') + R"("}})", 422},
+      {"models wrong type", R"({"name": "x", "grid": {"task": "pusht", "method": "mppi"}, "models": {"pusht": 7}})", 422},
+      {"models not an object", R"({"name": "x", "grid": {"task": "pusht", "method": "mppi"}, "models": "pusht-v2"})", 422},
+      {"models unknown task", R"({"name": "x", "grid": {"task": "pusht", "method": "mppi"}, "models": {"mars": "v2"}})", 422},
+      {"models bad digest", R"({"name": "x", "grid": {"task": "pusht", "method": "mppi"}, "models": {"pusht": {"name": "v2", "sha256": "abc"}}})", 422},
+      {"models unknown pin field", R"({"name": "x", "grid": {"task": "pusht", "method": "mppi"}, "models": {"pusht": {"name": "v2", "path": "/etc"}}})", 422},
   };
   for (const Case& c : cases) ExpectProblem(submit_->Post("/v1/sweeps", c.body), c.status, c.what);
   EXPECT_EQ(SweepCount(), 0);
@@ -85,6 +97,11 @@ TEST_F(ApiTest, BadInputGetsProblemDetailsAndWritesNothing) {
   Response r = submit_->Post("/v1/sweeps", std::string(R"({"name": "", "grid": {"task": "mars", "method": "mppi", "K": 0}})"));
   ASSERT_EQ(r.status, 422);
   EXPECT_GE(r.Json()["errors"].size(), 3u) << r.body;
+  r = submit_->Post("/v1/sweeps", std::string(R"({"name": "x", "grid": {"task": "pusht", "method": "mppi"}, "models": {"pusht": "/etc"}})"));
+  ASSERT_EQ(r.status, 422);
+  ASSERT_EQ(r.Json()["errors"].size(), 1u) << r.body;
+  EXPECT_EQ(r.Json()["errors"][0]["pointer"], "/models/pusht") << r.body;
+  EXPECT_NE(r.Json()["errors"][0]["detail"].get<std::string>().find("never a path"), std::string::npos) << r.body;
   // Nothing was queued either.
   EXPECT_EQ(worker_->Post("/v1/jobs/claim", json::object()).status, 204);
   EXPECT_NE(server_->Log().find("event=listening"), std::string::npos);
@@ -144,7 +161,8 @@ TEST_F(ApiTest, StaleLeaseGets409AndChangesNothing) {
   const json j1 = c1.Json();
   const std::string job = "/v1/jobs/" + std::to_string(j1["id"].get<int64_t>());
   EXPECT_EQ(j1["spec"]["task"], "pusht");
-  EXPECT_EQ(j1["spec"]["planner"]["samples"], 8);
+  EXPECT_EQ(j1["spec"]["K"], 8);  // K travels once, at the top level (common/contract/job_spec.h)
+  EXPECT_FALSE(j1["spec"]["planner"].contains("samples"));
   // Worker a stops heartbeating; the 0.6 s lease expires and worker b gets the job.
   std::this_thread::sleep_for(std::chrono::milliseconds(900));
   Response c2 = worker_->Post("/v1/jobs/claim", json{{"worker", "b"}});
@@ -237,6 +255,40 @@ TEST(ServerStartup, RefusesOpenNonLoopbackAndNewerDatabase) {
     Process p({PRISM_SERVER_BIN, "--listen", "nonsense", "--db", dir + "/c.db"}, {}, dir + "/c.log");
     EXPECT_EQ(p.WaitFor(std::chrono::seconds(10)), 2);
   }
+}
+
+TEST(ServerStartup, ReaderTokenGuardsEveryGetButHealthz) {
+  const std::string dir = MakeTempDir("read_token");
+  ServerProcess server(dir, {}, {{"PRISM_SUBMIT_TOKEN", kSubmit}, {"PRISM_WORKER_TOKEN", kWorker}, {"PRISM_READ_TOKEN", "r3ad-t0ken"}});
+  ASSERT_TRUE(server.ready()) << server.Log();
+  Http anon(server.url()), reader(server.url(), "r3ad-t0ken"), wrong(server.url(), "nope"), submit(server.url(), kSubmit);
+  for (const char* path : {"/", "/v1/sweeps", "/v1/sweeps/1", "/v1/dashboard", "/metrics"}) {
+    const Response r = anon.Get(path);
+    EXPECT_EQ(r.status, 401) << path;
+    EXPECT_EQ(r.content_type, "application/problem+json") << path;
+    EXPECT_EQ(wrong.Get(path).status, 401) << path;
+  }
+  EXPECT_EQ(anon.Get("/healthz").status, 200);
+  EXPECT_EQ(reader.Get("/v1/sweeps").status, 200);
+  EXPECT_EQ(reader.Get("/").status, 200);
+  // HTTP Basic with the token as password (what a browser sends after its prompt); "x:r3ad-t0ken" in base64.
+  EXPECT_EQ(anon.Get("/v1/sweeps", {{"Authorization", "Basic eDpyM2FkLXQwa2Vu"}}).status, 200);
+  EXPECT_EQ(anon.Get("/v1/sweeps", {{"Authorization", "Basic eDpub3Bl"}}).status, 401);  // "x:nope"
+  EXPECT_NE(anon.Get("/v1/sweeps").www_authenticate.find("Basic"), std::string::npos);
+  // Writes keep their own tokens: submitting needs the submit token, not the reader's.
+  EXPECT_EQ(submit.Post("/v1/sweeps", SmallSpec("guarded")).status, 202);
+  EXPECT_EQ(reader.Post("/v1/sweeps", SmallSpec("guarded-2")).status, 401);
+  EXPECT_NE(server.Log().find("reads=token"), std::string::npos) << server.Log();
+}
+
+TEST(ServerStartup, SaysReadsAreOpenOffLoopbackWithoutAReaderToken) {
+  const std::string dir = MakeTempDir("reads_open");
+  Process p({PRISM_SERVER_BIN, "--listen", "0.0.0.0:0", "--db", dir + "/a.db", "--port-file", dir + "/port"},
+            {{"PRISM_SUBMIT_TOKEN", kSubmit}, {"PRISM_WORKER_TOKEN", kWorker}}, dir + "/a.log");
+  ASSERT_TRUE(WaitFor([&] { return p.Log().find("event=listening") != std::string::npos; }, std::chrono::seconds(10))) << p.Log();
+  EXPECT_NE(p.Log().find("event=reads_open"), std::string::npos) << p.Log();
+  p.Signal(SIGTERM);
+  EXPECT_EQ(p.WaitFor(std::chrono::seconds(10)), 0) << p.Log();
 }
 
 }  // namespace

@@ -3,13 +3,18 @@
 // planner settings on a tiny evaluation set made here with Collect(). Results
 // are checked episode by episode against a direct in-process RunEvaluation.
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
+#include <algorithm>
+#include <filesystem>
 #include <map>
 #include <set>
 #include <tuple>
 
+#include "common/contract/model_ref.h"
 #include "common/dataset/collect.h"
 #include "common/evaluation/evaluation.h"
+#include "common/nn/world_model.h"
 #include "common/tasks/task.h"
 #include "tests/server/harness.h"
 
@@ -234,6 +239,123 @@ TEST_F(EndToEnd, ServerKilledMidSweepLosesNothing) {
   ExpectMatchesDirectRun(http, id, 6);
   w->Signal(SIGTERM);
   EXPECT_EQ(w->WaitFor(std::chrono::seconds(20)), 0);
+}
+
+// Writes a random pusht world model (16 px, an identity action scaler) as model set <root>/<name>; returns the
+// set digest the workers should report.
+std::string WriteModelSet(const std::string& root, const std::string& name, uint64_t seed) {
+  WorldModelConfig c = *WorldModelConfig::ForTask("pusht");
+  c.image_size = kImageSize;
+  c.encoder_channels = {8, 16};
+  c.embed_dim = 16;
+  c.projector_hidden = 32;
+  c.action_hidden = 16;
+  c.action_embed = 8;
+  c.predictor_hidden = 32;
+  auto wm = WorldModel::Random(c, seed);
+  EXPECT_TRUE(wm.ok()) << wm.status().ToString();
+  wm->set_scaler(ActionScaler::Identity(2));
+  std::filesystem::create_directories(root + "/" + name);
+  EXPECT_TRUE(wm->Save(root + "/" + name + "/wm.safetensors").ok());
+  auto d = contract::DigestModelSet(root + "/" + name);
+  EXPECT_TRUE(d.ok());
+  return d.ok() ? d->sha256 : "";
+}
+
+json ModelSweep(const std::string& name, const json& models, int episodes) {
+  return {{"name", name},
+          {"grid", {{"task", "pusht"}, {"method", "mppi"}, {"K", 8}, {"seed", 0}}},
+          {"episodes", episodes},
+          {"batch", 1},
+          {"max_attempts", 1},
+          {"planner", {{"iterations", 1}}},
+          {"models", {{"pusht", models}}}};
+}
+
+// Sweeps name model sets; workers report the digests of the weights they ran, refuse a pin their files do not
+// match, and a cell whose episodes ran on two different files is flagged.
+TEST_F(EndToEnd, ModelSetsAreNamedDigestedPinnedAndMixingIsFlagged) {
+  const std::string root_a = dir_ + "/models-a", root_b = dir_ + "/models-b";
+  const std::string digest_a = WriteModelSet(root_a, "tiny", 1), digest_b = WriteModelSet(root_b, "tiny", 2);
+  ASSERT_NE(digest_a, digest_b);
+  ServerProcess server(dir_, {"--lease-seconds", "10"});
+  ASSERT_TRUE(server.ready()) << server.Log();
+  Http http(server.url());
+  auto flags = [&](const std::string& root, std::vector<std::string> more) {
+    auto f = WorkerFlags(1);
+    f.insert(f.end(), {"--models-dir", root});
+    f.insert(f.end(), more.begin(), more.end());
+    return f;
+  };
+  const std::string sweeps = "/v1/sweeps/";
+
+  // Named, then pinned by the right digest: both run, and every job reports the digest.
+  auto a = StartWorker(server.url(), dir_, "A", flags(root_a, {}));
+  const int64_t named = http.Post("/v1/sweeps", ModelSweep("named", "tiny", 2)).Json()["id"];
+  const int64_t pinned = http.Post("/v1/sweeps", ModelSweep("pinned", {{"name", "tiny"}, {"sha256", digest_a}}, 1)).Json()["id"];
+  const int64_t wrong = http.Post("/v1/sweeps", ModelSweep("wrong-pin", {{"name", "tiny"}, {"sha256", digest_b}}, 1)).Json()["id"];
+  const int64_t missing = http.Post("/v1/sweeps", ModelSweep("missing", "nothere", 1)).Json()["id"];
+  for (int64_t id : {named, pinned})
+    ASSERT_EQ(WaitForSweep(http, id, std::chrono::seconds(60)).value("status", ""), "succeeded") << a->Log();
+  const json summary = http.Get(sweeps + std::to_string(named)).Json();
+  ASSERT_EQ(summary["model_digests"].size(), 1u) << summary.dump();
+  EXPECT_EQ(summary["model_digests"][0], json({{"task", "pusht"}, {"name", "tiny"}, {"sha256", digest_a}, {"jobs", 2}}));
+  const json cell = http.Get(sweeps + std::to_string(named) + "/results").Json()["cells"][0];
+  EXPECT_EQ(cell["models_sha256"], json::array({digest_a})) << cell.dump();
+  EXPECT_EQ(cell["mixed_weights"], false);
+  for (const auto& e : http.Get(sweeps + std::to_string(named) + "/episodes").Json()["episodes"]) EXPECT_EQ(e["models_sha256"], digest_a);
+
+  // A pin the worker's files do not match, and a set the worker does not have: the job fails, saying why.
+  for (const auto& [id, why] : {std::pair{wrong, std::string("but the sweep pins " + digest_b)}, std::pair{missing, std::string("does not exist")}}) {
+    ASSERT_EQ(WaitForSweep(http, id, std::chrono::seconds(60)).value("status", ""), "failed") << a->Log();
+    const json job = http.Get(sweeps + std::to_string(id) + "/jobs").Json()["jobs"][0];
+    EXPECT_EQ(job["state"], "dead");
+    EXPECT_NE(job["last_error"].get<std::string>().find(why), std::string::npos) << job.dump();
+  }
+  a->Signal(SIGTERM);
+  EXPECT_EQ(a->WaitFor(std::chrono::seconds(20)), 0) << a->Log();
+
+  // One cell, two workers whose "tiny" differ: the first runs one job and exits, the second the other.
+  const int64_t mixed = http.Post("/v1/sweeps", ModelSweep("mixed", "tiny", 2)).Json()["id"];
+  auto first = StartWorker(server.url(), dir_, "A1", flags(root_a, {"--once"}));
+  EXPECT_EQ(first->WaitFor(std::chrono::seconds(60)), 0) << first->Log();
+  auto second = StartWorker(server.url(), dir_, "B", flags(root_b, {}));
+  ASSERT_EQ(WaitForSweep(http, mixed, std::chrono::seconds(60)).value("status", ""), "succeeded") << second->Log();
+  const json mixed_cell = http.Get(sweeps + std::to_string(mixed) + "/results").Json()["cells"][0];
+  EXPECT_EQ(mixed_cell["mixed_weights"], true) << mixed_cell.dump();
+  std::vector<std::string> both = {digest_a, digest_b};
+  std::sort(both.begin(), both.end());
+  EXPECT_EQ(mixed_cell["models_sha256"], json(both));
+  EXPECT_NE(http.Get(sweeps + std::to_string(mixed) + "/results?format=text").body.find("different weights"), std::string::npos);
+  EXPECT_EQ(http.Get(sweeps + std::to_string(mixed)).Json()["model_digests"].size(), 2u);
+  second->Signal(SIGTERM);
+  EXPECT_EQ(second->WaitFor(std::chrono::seconds(20)), 0) << second->Log();
+}
+
+// A payload that does not parse fails its job with the parser's message, and the worker lives on.
+TEST_F(EndToEnd, AnUnparsablePayloadFailsItsJobAndTheWorkerGoesOn) {
+  ServerProcess server(dir_, {"--lease-seconds", "10", "--backoff-seconds", "0"});
+  ASSERT_TRUE(server.ready()) << server.Log();
+  Http http(server.url());
+  const int64_t id = http.Post("/v1/sweeps", Sweep("bad-payload", 8, 0, 1, 1)).Json()["id"];
+  // Corrupt the stored payload the way a hand-edited database or an older server might.
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open((dir_ + "/prism.db").c_str(), &db), SQLITE_OK);
+    sqlite3_busy_timeout(db, 5000);
+    const std::string sql = "UPDATE jobs SET payload = json_set(payload, '$.seed', 'seven') WHERE sweep_id = " + std::to_string(id);
+    EXPECT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK) << sqlite3_errmsg(db);
+    sqlite3_close(db);
+  }
+  const int64_t good = http.Post("/v1/sweeps", Sweep("good-after-bad", 8, 0, 1, 1)).Json()["id"];
+  auto w = StartWorker(server.url(), dir_, "w", WorkerFlags(1));
+  ASSERT_EQ(WaitForSweep(http, id, std::chrono::seconds(60)).value("status", ""), "failed") << w->Log();
+  const json job = http.Get("/v1/sweeps/" + std::to_string(id) + "/jobs").Json()["jobs"][0];
+  EXPECT_NE(job["last_error"].get<std::string>().find("job.seed must be an integer"), std::string::npos) << job.dump();
+  EXPECT_EQ(WaitForSweep(http, good, std::chrono::seconds(60)).value("status", ""), "succeeded") << w->Log();
+  EXPECT_TRUE(w->Running());
+  w->Signal(SIGTERM);
+  EXPECT_EQ(w->WaitFor(std::chrono::seconds(20)), 0) << w->Log();
 }
 
 }  // namespace

@@ -123,6 +123,7 @@ struct Response {
   std::string body;
   std::string content_type;
   std::string location;
+  std::string www_authenticate;
   json Json() const { return json::parse(body, nullptr, false); }
 };
 
@@ -137,6 +138,7 @@ class Http {
     client_.set_tcp_nodelay(true);
   }
   Response Get(const std::string& path) { return Wrap(client_.Get(path.c_str())); }
+  Response Get(const std::string& path, const httplib::Headers& headers) { return Wrap(client_.Get(path.c_str(), headers)); }
   Response Post(const std::string& path, const std::string& body, const httplib::Headers& headers = {}) {
     return Wrap(client_.Post(path.c_str(), headers, body, "application/json"));
   }
@@ -152,6 +154,7 @@ class Http {
     out.body = r->body;
     out.content_type = r->get_header_value("Content-Type");
     out.location = r->get_header_value("Location");
+    out.www_authenticate = r->get_header_value("WWW-Authenticate");
     return out;
   }
   httplib::Client client_;

@@ -28,8 +28,8 @@ TEST(SweepSpec, SchemaEnumsMatchTheCode) {
   ASSERT_TRUE(in) << "schemas/sweep.schema.json missing";
   const json schema = json::parse(in);
   std::vector<std::string> tasks = schema["$defs"]["task"]["enum"], methods = schema["$defs"]["method"]["enum"];
-  EXPECT_EQ(tasks, SchemaTasks());
-  EXPECT_EQ(methods, SchemaMethods());
+  EXPECT_EQ(tasks, contract::TaskNames());
+  EXPECT_EQ(methods, contract::MethodNames());
   std::vector<std::string> all;
   for (Method m : AllMethods()) all.emplace_back(MethodName(m));
   EXPECT_EQ(methods, all);
@@ -57,27 +57,31 @@ TEST(SweepSpec, ExpandsAndSkipsMeaninglessAxes) {
   EXPECT_EQ(plan->episodes_total, 7 * 3 * 10);
   int bc = 0;
   for (const auto& j : plan->jobs) {
-    if (j.method == "bc") {
+    if (j.method == Method::kBc) {
       ++bc;
       EXPECT_FALSE(j.k.has_value());
       EXPECT_FALSE(j.s.has_value());
     }
-    if (j.method == "mppi") {
+    if (j.method == Method::kMppi) {
       EXPECT_FALSE(j.s.has_value());
     }
-    if (j.method == "prism_mppi") {
+    if (j.method == Method::kPrismMppi) {
       EXPECT_TRUE(j.s.has_value());
-      EXPECT_EQ(j.payload["planner"]["prior_scale"].get<double>(), *j.s);
+      EXPECT_EQ(j.planner.prior_scale, static_cast<float>(*j.s));  // what the worker runs
+      EXPECT_EQ(j.ToJson()["s"].get<double>(), *j.s);               // stored once, at the top level
+      EXPECT_FALSE(j.ToJson()["planner"].contains("prior_scale"));
     }
     if (j.k) {
-      EXPECT_EQ(j.payload["planner"]["samples"].get<int>(), *j.k);
+      EXPECT_EQ(j.planner.samples, *j.k);
+      EXPECT_EQ(j.ToJson()["K"].get<int>(), *j.k);
+      EXPECT_FALSE(j.ToJson()["planner"].contains("samples"));
     }
   }
   EXPECT_EQ(bc, 9);
   // The batches of one seed tile its episodes.
   std::set<std::pair<int, int>> batches;
   for (const auto& j : plan->jobs)
-    if (j.method == "bc" && j.seed == 0) batches.insert({j.first_episode, j.episodes});
+    if (j.method == Method::kBc && j.seed == 0) batches.insert({j.first_episode, j.episodes});
   EXPECT_EQ(batches, (std::set<std::pair<int, int>>{{0, 4}, {4, 4}, {8, 2}}));
 }
 
@@ -87,8 +91,9 @@ TEST(SweepSpec, ScalarsAndDefaults) {
                    &errors);
   ASSERT_TRUE(plan.ok()) << plan.status().ToString();
   ASSERT_EQ(plan->jobs.size(), 2u);  // 50 episodes, default batch 25, seed 0
-  EXPECT_EQ(plan->jobs[0].payload["planner"]["iterations"], 3);
-  EXPECT_EQ(plan->jobs[0].payload["planner"]["samples"], 128);
+  EXPECT_EQ(plan->jobs[0].ToJson()["planner"]["iterations"], 3);
+  EXPECT_EQ(plan->jobs[0].planner.samples, 128);
+  EXPECT_EQ(plan->jobs[0].ToJson()["K"], 128);
   EXPECT_EQ(plan->jobs[0].seed, 0);
 }
 

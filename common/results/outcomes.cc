@@ -1,21 +1,35 @@
-#include "experiments/outcomes.h"
+#include "common/results/outcomes.h"
 
 #include <cstdio>
 
-namespace prism::experiments {
+#include "common/contract/episode_record.h"
+#include "common/contract/field_reader.h"
+#include "common/contract/job_spec.h"
+
+namespace prism {
 
 using nlohmann::json;
 
 std::string CellKey::ToString() const {
   char buf[64];
   std::string out = task + " " + method;
-  if (K > 0) out += " K=" + std::to_string(K);
-  if (s > 0) {
-    std::snprintf(buf, sizeof buf, " s=%g", s);
+  if (k) out += " K=" + std::to_string(*k);
+  if (s) {
+    std::snprintf(buf, sizeof buf, " s=%g", *s);
     out += buf;
   }
   if (variant != "{}") out += " " + variant;
   return out;
+}
+
+CellKey CellKey::Make(const std::string& task, const std::string& method, int k, double s, const std::string& variant) {
+  CellKey key{task, method, k, s, variant};
+  if (auto m = ParseMethod(method); m.ok()) {
+    const contract::CellAxes axes = contract::AxesOf(*m, k, s);
+    key.k = axes.k;
+    key.s = axes.s;
+  }
+  return key;
 }
 
 int CellOutcomes::Episodes() const {
@@ -35,6 +49,11 @@ std::vector<int64_t> CellOutcomes::Seeds() const {
   std::vector<int64_t> out;
   for (const auto& [seed, eps] : success) out.push_back(seed);
   return out;
+}
+
+int CellOutcomes::SeedEpisodes(int64_t seed) const {
+  auto it = success.find(seed);
+  return it == success.end() ? 0 : static_cast<int>(it->second.size());
 }
 
 double CellOutcomes::SeedRate(int64_t seed) const {
@@ -92,33 +111,47 @@ Comparison Compare(const CellOutcomes& a, const CellOutcomes& b) {
 }
 
 Status OutcomeTable::AddEpisode(const json& row, const std::string& variant) {
-  for (const char* f : {"task", "method", "seed", "episode", "success"})
-    if (!row.contains(f)) return InvalidArgument(std::string("episode row without '") + f + "': " + row.dump());
+  contract::FieldReader r(row, "episode row");
   CellKey k;
-  k.task = row["task"].get<std::string>();
-  k.method = row["method"].get<std::string>();
-  k.K = row.contains("K") && row["K"].is_number() ? row["K"].get<int>() : 0;
-  k.s = row.contains("s") && row["s"].is_number() ? row["s"].get<double>() : 0.0;
+  k.task = r.String("task", 64);
+  k.method = r.String("method", 64);
+  if (auto K = r.OptionalInt("K", 1, 65536)) k.k = static_cast<int>(*K);
+  k.s = r.OptionalNumber("s", 0, 1e6);
   k.variant = variant;
-  CellOutcomes& cell = cells_[k];
-  const int64_t seed = row["seed"].get<int64_t>();
-  const int episode = row["episode"].get<int>();
-  const bool ok = row["success"].get<bool>();
+  const int64_t seed = r.Int("seed", 0, INT64_MAX);
+  const int episode = static_cast<int>(r.Int("episode", 0, 1000000000));
+  const bool ok = r.Bool("success");
+  const int plan_calls = static_cast<int>(r.OptionalInt("plan_calls", 0, 1000000000).value_or(0));
+  const double ms_per_plan = r.OptionalNumber("ms_per_plan", 0, 1e300).value_or(0.0);
+  std::optional<std::string> digest;
+  if (const json* d = r.Member("models_sha256"); d != nullptr && d->is_string()) digest = d->get<std::string>();
+  std::optional<contract::EpisodeRecord> record;
+  if (const json* rec = r.Member("record"); rec != nullptr && !rec->is_null()) {
+    auto parsed = contract::EpisodeRecord::FromJson(*rec, "episode row.record");
+    if (!parsed.ok()) r.Fail(parsed.status());
+    else record = *parsed;
+  }
+  if (!r.status().ok()) return InvalidArgument(r.status().message() + ": " + row.dump().substr(0, 300));
+  Add(k, seed, episode, ok, plan_calls, ms_per_plan, record ? record->prior_ms_per_plan : 0.0, digest);
+  return Status::Ok();
+}
+
+void OutcomeTable::Add(const CellKey& key, int64_t seed, int episode, bool success, int plan_calls, double ms_per_plan,
+                       double prior_ms_per_plan, const std::optional<std::string>& models_sha256) {
+  CellOutcomes& cell = cells_[key];
   auto& eps = cell.success[seed];
   auto it = eps.find(episode);
   if (it != eps.end()) {
     ++repeats_;
-    if (it->second != ok) ++conflicts_;
-    return Status::Ok();
+    if (it->second != success) ++conflicts_;
+    return;
   }
-  eps[episode] = ok;
-  const int plan_calls = row.value("plan_calls", 0);
+  eps[episode] = success;
+  if (models_sha256) cell.models_sha256.insert(*models_sha256);
   if (plan_calls > 0) {
-    cell.ms_per_plan.push_back(row.value("ms_per_plan", 0.0));
-    if (row.contains("record") && row["record"].is_object() && row["record"].contains("prior_ms_per_plan"))
-      cell.prior_ms_per_plan.push_back(row["record"]["prior_ms_per_plan"].get<double>());
+    cell.ms_per_plan.push_back(ms_per_plan);
+    cell.prior_ms_per_plan.push_back(prior_ms_per_plan);
   }
-  return Status::Ok();
 }
 
 const CellOutcomes* OutcomeTable::Find(const CellKey& key) const {
@@ -136,8 +169,9 @@ json OutcomeTable::ToJson() const {
       for (const auto& [e, ok] : eps) s[static_cast<size_t>(e)] = ok ? '1' : '0';
       seeds[std::to_string(seed)] = s;
     }
-    cells.push_back({{"task", k.task}, {"method", k.method}, {"K", k.K}, {"s", k.s}, {"variant", k.variant},
-                     {"outcomes", seeds}, {"ms_per_plan", c.ms_per_plan}, {"prior_ms_per_plan", c.prior_ms_per_plan}});
+    cells.push_back({{"task", k.task}, {"method", k.method}, {"K", k.k.value_or(0)}, {"s", k.s.value_or(0.0)}, {"variant", k.variant},
+                     {"outcomes", seeds}, {"ms_per_plan", c.ms_per_plan}, {"prior_ms_per_plan", c.prior_ms_per_plan},
+                     {"models_sha256", c.models_sha256}});
   }
   return {{"format", "prism-outcomes-v1"}, {"cells", cells}};
 }
@@ -148,8 +182,10 @@ StatusOr<OutcomeTable> OutcomeTable::FromJson(const json& j) {
   OutcomeTable t;
   try {
     for (const auto& c : j["cells"]) {
-      CellKey k{c.at("task").get<std::string>(), c.at("method").get<std::string>(), c.at("K").get<int>(),
-                c.at("s").get<double>(), c.at("variant").get<std::string>()};
+      CellKey k{c.at("task").get<std::string>(), c.at("method").get<std::string>(), std::nullopt, std::nullopt,
+                c.at("variant").get<std::string>()};
+      if (const int K = c.at("K").get<int>(); K > 0) k.k = K;  // 0: no K (the format's sentinel)
+      if (const double sc = c.at("s").get<double>(); sc > 0) k.s = sc;
       CellOutcomes& cell = t.cells_[k];
       for (const auto& [seed, s] : c.at("outcomes").items()) {
         auto& eps = cell.success[std::stoll(seed)];
@@ -159,6 +195,7 @@ StatusOr<OutcomeTable> OutcomeTable::FromJson(const json& j) {
       }
       cell.ms_per_plan = c.value("ms_per_plan", std::vector<double>{});
       cell.prior_ms_per_plan = c.value("prior_ms_per_plan", std::vector<double>{});
+      for (const auto& d : c.value("models_sha256", std::vector<std::string>{})) cell.models_sha256.insert(d);
     }
   } catch (const std::exception& e) {
     return InvalidArgument(std::string("outcomes document: ") + e.what());
@@ -166,4 +203,4 @@ StatusOr<OutcomeTable> OutcomeTable::FromJson(const json& j) {
   return t;
 }
 
-}  // namespace prism::experiments
+}  // namespace prism
