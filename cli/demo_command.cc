@@ -5,9 +5,10 @@
 
 #include "cli/commands.h"
 #include "cli/toy_problem.h"
+#include "common/latent/latent_planner.h"
+#include "common/planning/make_planner.h"
 #include "common/planning/method.h"
 #include "common/planning/prior_fusion.h"
-#include "common/policy/latent_planner.h"
 #include "common/util/random.h"
 
 namespace prism::cli {

@@ -1,5 +1,5 @@
-# prism-server and its library. Knows nothing of Eigen, MuJoCo or Box2D: it
-# links prism_contract (and through it prism_common) for the wire contract: jobs, records, model references.
+# prism-server and its library. Knows nothing of the world model, MuJoCo or Box2D: it
+# links prism_contract (and through it the planner core's names and config, never nn, tasks or simulators) for the wire contract.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(SQLite3 REQUIRED)

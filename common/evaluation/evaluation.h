@@ -19,6 +19,7 @@
 #include "common/dataset/episode_dataset.h"
 #include "common/contract/episode_record.h"
 #include "common/evaluation/protocol.h"
+#include "common/nn/model_bundle.h"
 #include "common/nn/prior_head.h"
 #include "common/nn/world_model.h"
 #include "common/planning/method.h"
@@ -37,13 +38,6 @@ Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const 
                   const EvalProtocol& protocol, uint64_t episode_key, EpisodeRecord* out,
                   Episode* recording = nullptr);
 
-// Loaded, read-only models shared by all threads.
-struct ModelBundle {
-  std::shared_ptr<const WorldModel> world_model;
-  std::shared_ptr<const PriorHead> prior;
-  // Loads <dir>/wm.safetensors and, when `need_prior`, <dir>/prior.safetensors.
-  static StatusOr<ModelBundle> Load(const std::string& dir, bool need_prior);
-};
 
 struct EvalOptions {
   std::string task;

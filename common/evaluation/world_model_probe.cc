@@ -2,7 +2,7 @@
 
 #include <chrono>
 
-#include "common/policy/latent_planner.h"
+#include "common/latent/latent_planner.h"
 #include "common/policy/latent_policy.h"
 #include "common/stats/stats.h"
 #include "common/util/progress.h"

@@ -8,7 +8,7 @@
 #include "common/nn/prior_head.h"
 #include "common/nn/world_model.h"
 #include "common/perf/flops_probe.h"
-#include "common/policy/latent_planner.h"
+#include "common/latent/latent_planner.h"
 #include "common/util/random.h"
 
 namespace prism {

@@ -11,7 +11,7 @@
 
 #include "common/nn/prior_head.h"
 #include "common/nn/world_model.h"
-#include "common/policy/latent_planner.h"
+#include "common/latent/latent_planner.h"
 #include "common/policy/policy.h"
 
 namespace prism {

@@ -19,7 +19,10 @@ cmp "$tmp/a.h5" "$tmp/b.h5" || { echo "collect output depends on --workers"; exi
 for sig in INT KILL; do
   $prism collect --task pusht --episodes 100000 --seed 1 --image-size 16 --out "$tmp/big-$sig.h5" --quiet 2>/dev/null &
   pid=$!
-  sleep 1.5
+  # Signal only once collection is under way (its temporary file exists): a signal that lands before the
+  # handlers are installed would be ignored (background jobs of a script start with SIGINT ignored).
+  for _ in $(seq 1 600); do [ -e "$tmp/big-$sig.h5.tmp" ] && break; sleep 0.1; done
+  sleep 0.5
   kill -$sig $pid
   wait $pid 2>/dev/null && { echo "collect exited 0 after SIG$sig"; exit 1; }
   [ ! -e "$tmp/big-$sig.h5" ] || { echo "SIG$sig left a final file"; exit 1; }

@@ -15,7 +15,7 @@
 #include "common/planning/method.h"
 #include "common/planning/planner.h"
 #include "common/planning/planner_config.h"
-#include "common/policy/world_model_cost.h"
+#include "common/latent/world_model_cost.h"
 
 namespace prism {
 
@@ -59,8 +59,5 @@ class LatentPlanner {
   DiagonalGaussian prior_out_, init_;
   PlanResult result_;
 };
-
-// Makes the planner of an optimizer (kMppi or kCem).
-std::unique_ptr<Planner> MakePlanner(Optimizer optimizer, const PlannerConfig& config);
 
 }  // namespace prism

@@ -1,9 +1,8 @@
-#include "common/policy/latent_planner.h"
+#include "common/latent/latent_planner.h"
 
 #include <chrono>
 
-#include "common/planning/cem/cem_planner.h"
-#include "common/planning/mppi/mppi_planner.h"
+#include "common/planning/make_planner.h"
 #include "common/planning/prior_fusion.h"
 
 namespace prism {
@@ -12,15 +11,6 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 }  // namespace
-
-std::unique_ptr<Planner> MakePlanner(Optimizer optimizer, const PlannerConfig& config) {
-  switch (optimizer) {
-    case Optimizer::kMppi: return std::make_unique<MppiPlanner>(config);
-    case Optimizer::kCem: return std::make_unique<CemPlanner>(config);
-    case Optimizer::kNone: return nullptr;
-  }
-  return nullptr;
-}
 
 LatentPlanner::LatentPlanner(Method method, const PlannerConfig& config, const WorldModel* model,
                              const PriorHead* prior)

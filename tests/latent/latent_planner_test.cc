@@ -1,4 +1,4 @@
-#include "common/policy/latent_planner.h"
+#include "common/latent/latent_planner.h"
 
 #include <gtest/gtest.h>
 

@@ -1,0 +1,8 @@
+# The Eigen inference engine: layers against naive loops, safetensors, the world model and prior head.
+add_executable(prism_nn_tests
+  layers_test.cc
+  safetensors_test.cc
+  models_test.cc
+)
+target_link_libraries(prism_nn_tests PRIVATE prism_nn GTest::gtest_main)
+gtest_discover_tests(prism_nn_tests DISCOVERY_TIMEOUT 60)

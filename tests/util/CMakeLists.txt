@@ -1,0 +1,7 @@
+# Status/StatusOr and the counter-based random numbers.
+add_executable(prism_util_tests
+  status_test.cc
+  random_test.cc
+)
+target_link_libraries(prism_util_tests PRIVATE prism_util GTest::gtest_main)
+gtest_discover_tests(prism_util_tests DISCOVERY_TIMEOUT 60)
