@@ -25,11 +25,7 @@ int RunEval(const EvalArgs& a) {
   EvalOptions o;
   o.task = a.task;
   if (Status st = ParseMethodAndPlanner(a.method, a.planner_json, &o.method, &o.planner); !st.ok()) return Fail(st.message());
-  if (!a.protocol_json.empty()) {
-    auto j = nlohmann::json::parse(a.protocol_json, nullptr, false);
-    if (j.is_discarded()) return Fail("--protocol is not valid JSON");
-    if (Status st = o.protocol.ApplyJson(j); !st.ok()) return Fail(st.message());
-  }
+  if (Status st = ApplyProtocolFlag(a.protocol_json, &o.protocol); !st.ok()) return Fail(st.message());
   auto task_options = ParseJsonArg("--task-options", a.task_options_json);
   if (!task_options.ok()) return Fail(task_options.status().message());
   o.task_options = *task_options;
@@ -40,11 +36,16 @@ int RunEval(const EvalArgs& a) {
   o.first_episode = a.first;
   o.threads = a.threads;
   o.progress = !a.quiet;
-  const std::string data_path = a.data.empty() ? "data/" + a.task + "-eval.h5" : a.data;
+  // The pair set: the evaluation set, or under protocol.pairs = "train" the models' training set.
+  const bool train_pairs = o.protocol.pairs == contract::PairSource::kTrainSet;
+  const std::string data_path = a.data.empty() ? "data/" + PairSetFile(a.task, o.protocol) : a.data;
   auto data = EpisodeDataset::Open(data_path);
   if (!data.ok())
-    return Fail(data.status().message() + "\n  make one with: prism collect --task " + a.task +
-                    " --episodes 200 --seed 1000 --out " + data_path,
+    return Fail(data.status().message() +
+                    (train_pairs ? "\n  the protocol draws pairs from the models' training set (see the model card's "
+                                   "'Data' section for the command that makes it), or pass --data"
+                                 : "\n  make one with: prism collect --task " + a.task +
+                                       " --episodes 200 --seed 1000 --out " + data_path),
                 1);
   ModelBundle models;
   if (!MethodIsOracle(o.method)) {
@@ -89,10 +90,12 @@ void RegisterEval(CLI::App& app) {
   cmd->add_option("--episodes", a->episodes, "episodes of this seed")->check(CLI::Range(1, 100000));
   cmd->add_option("--first-episode", a->first, "index of the first episode (to split a seed into batches)")->check(CLI::Range(0, 100000));
   cmd->add_option("--models", a->models, "directory with wm.safetensors and prior.safetensors (default models/<task>)");
-  cmd->add_option("--data", a->data, "evaluation set (default data/<task>-eval.h5)");
+  cmd->add_option("--data", a->data,
+                  "the set start/goal pairs come from (default data/<task>-eval.h5; under protocol pairs \"train\", "
+                  "as --protocol reference, data/<task>-train.h5)");
   cmd->add_option("--s", a->s, "prior scale s (default 1)")->check(CLI::PositiveNumber);
   cmd->add_option("--planner", a->planner_json, "planner overrides as JSON, e.g. '{\"iterations\": 10}'");
-  cmd->add_option("--protocol", a->protocol_json, "protocol overrides as JSON: goal_offset, budget");
+  cmd->add_option("--protocol", a->protocol_json, std::string(kProtocolFlagHelp) + "; also goal_offset, budget");
   cmd->add_option("--task-options", a->task_options_json,
                   "simulator options as JSON (pusht: friction, clip_actions; default the reference's: 0, false)");
   cmd->add_option("--threads", a->threads, "episodes in parallel (results do not depend on it)")->check(CLI::Range(1, 256));

@@ -25,4 +25,18 @@ Status ParseMethodAndPlanner(const std::string& method_name, const std::string& 
   return ApplyPlannerFlag(planner_json, config);
 }
 
+Status ApplyProtocolFlag(const std::string& text, contract::EvalProtocol* protocol) {
+  if (text.empty()) return Status::Ok();
+  nlohmann::json j;
+  if (text == "heldout" || text == "reference") {
+    j = {{"mode", text}};
+  } else {
+    j = nlohmann::json::parse(text, nullptr, false);
+    if (j.is_discarded() || !j.is_object())
+      return InvalidArgument("--protocol must be heldout, reference or a JSON object of protocol fields, got '" + text + "'");
+  }
+  if (Status st = protocol->ApplyJson(j); !st.ok()) return InvalidArgument("--protocol: " + st.message());
+  return Status::Ok();
+}
+
 }  // namespace prism::cli

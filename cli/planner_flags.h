@@ -1,10 +1,12 @@
-// The --method and --planner flags that prism eval, prism probe and prism bench plan share.
+// The --method, --planner and --protocol flags that prism eval, prism probe, prism reproduce and
+// prism bench plan share.
 #pragma once
 
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "common/contract/eval_protocol.h"
 #include "common/planning/method.h"
 #include "common/planning/planner_config.h"
 #include "common/util/status.h"
@@ -20,5 +22,13 @@ StatusOr<nlohmann::json> ParseJsonArg(const std::string& flag, const std::string
 // Parses --method into *method and applies --planner to *config.
 Status ParseMethodAndPlanner(const std::string& method_name, const std::string& planner_json, Method* method,
                              PlannerConfig* config);
+
+// Applies --protocol to *protocol: a mode name ("heldout", "reference") or a JSON object of
+// protocol fields (common/contract/eval_protocol.h), e.g. '{"mode": "heldout", "history": 1}'.
+// Empty: nothing changes. The error names the flag and the problem.
+Status ApplyProtocolFlag(const std::string& text, contract::EvalProtocol* protocol);
+constexpr const char* kProtocolFlagHelp =
+    "evaluation protocol: heldout (default) or reference (the paper's stack), or JSON switches, e.g. "
+    "'{\"mode\": \"heldout\", \"history\": 1}' (docs/protocols.md)";
 
 }  // namespace prism::cli

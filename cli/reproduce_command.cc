@@ -5,12 +5,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <thread>
 
 #include <spdlog/spdlog.h>
 
 #include "cli/commands.h"
+#include "cli/planner_flags.h"
 #include "common/contract/job_spec.h"
 #include "common/util/file_io.h"
 #include "experiments/experiment_file.h"
@@ -29,7 +31,7 @@ using nlohmann::json;
 struct ReproduceArgs {
   std::string server, token_file, only, sweeps_dir = "bench/sweeps", paper = "bench/paper-numbers.json",
                                         out = "docs/REPRODUCTION.md", db = "var/reproduce.db", models_dir = "models",
-                                        data_dir = "data", from;
+                                        data_dir = "data", from, protocol, beside;
   int episodes = 0, workers = 0, eval_episodes = 200;
   double timeout_s = 0;
   bool no_bench = false, json = false, quiet = false, verbose = false, fresh = false;
@@ -49,8 +51,25 @@ int RunReproduce(const ReproduceArgs& a) {
   auto paper = ReadJsonFile(a.paper);
   if (!paper.ok()) return Fail("--paper: " + paper.status().message());
 
+  // --protocol: a mode name or JSON switches, merged into every sweep's own "protocol" (the file's fields
+  // win over the mode's preset, as in a sweep; a JSON flag's fields win over the file's).
+  contract::EvalProtocol protocol;
+  if (Status st = ApplyProtocolFlag(a.protocol, &protocol); !st.ok()) return Fail(st.message());
+  json protocol_flag = json::object();
+  if (a.protocol == "heldout" || a.protocol == "reference") protocol_flag = {{"mode", a.protocol}};
+  else if (!a.protocol.empty()) protocol_flag = json::parse(a.protocol);
+  std::unique_ptr<prism::OutcomeTable> beside;
+  if (!a.beside.empty()) {
+    auto j = ReadJsonFile(a.beside);
+    if (!j.ok()) return Fail("--beside: " + j.status().message());
+    auto t = prism::OutcomeTable::FromJson(*j);
+    if (!t.ok()) return Fail("--beside '" + a.beside + "': " + t.status().message());
+    beside = std::make_unique<prism::OutcomeTable>(std::move(*t));
+  }
+
   const std::string out_dir = std::filesystem::path(a.out).parent_path().string();
-  const std::string plots_rel = "reproduction";
+  // The default protocol's files keep their place; another protocol's go to reproduction-<mode>/.
+  const std::string plots_rel = protocol.Mode() == "heldout" ? "reproduction" : "reproduction-" + protocol.Mode();
   const std::string data_dir = (out_dir.empty() ? std::string(".") : out_dir) + "/" + plots_rel;
 
   json run = {{"commit", PRISM_GIT_COMMIT}, {"date", ex::UtcNow()}, {"machine", ex::MachineDescription()},
@@ -58,6 +77,7 @@ int RunReproduce(const ReproduceArgs& a) {
   json models = json::object();
   for (const std::string& task : contract::TaskNames()) models[task] = ex::ModelDigest(a.models_dir + "/" + task);
   run["models"] = models;
+  if (protocol.Mode() != "heldout") run["protocol"] = protocol.ToJson();
   for (const auto& e : *experiments) run["experiments"].push_back(e.name);
 
   prism::OutcomeTable outcomes;
@@ -78,6 +98,7 @@ int RunReproduce(const ReproduceArgs& a) {
     std::string tag = std::string(" @") + PRISM_GIT_COMMIT + " code:" + code + " models pusht:" +
                       models["pusht"].get<std::string>() + " cube:" + models["cube"].get<std::string>() +
                       " eval:" + std::to_string(a.eval_episodes);
+    if (protocol.Mode() != "heldout") tag += " protocol:" + protocol.ToJson().dump();
     if (a.fresh) tag += " " + ex::UtcNow();
     run["code"] = code;
     for (const auto& e : *experiments)
@@ -85,6 +106,13 @@ int RunReproduce(const ReproduceArgs& a) {
         ex::SweepRun r;
         r.spec = s;
         if (a.episodes > 0) r.spec["episodes"] = a.episodes;
+        if (!protocol_flag.empty()) {
+          json p = r.spec.contains("protocol") ? r.spec["protocol"] : json::object();
+          if (protocol_flag.contains("mode")) p["mode"] = protocol_flag["mode"];
+          for (const auto& [k, v] : protocol_flag.items())
+            if (k != "mode") p[k] = v;
+          r.spec["protocol"] = p;
+        }
         r.spec["name"] = s["name"].get<std::string>() + tag;
         r.variant = ex::PlannerVariant(s);
         runs.push_back(r);
@@ -135,6 +163,10 @@ int RunReproduce(const ReproduceArgs& a) {
   in.paper = *paper;
   in.run = run;
   in.plots_dir = plots_rel;
+  if (beside) {
+    in.other_protocol = beside.get();
+    in.other_protocol_name = protocol.Mode() == "heldout" ? "reference" : "heldout";
+  }
   {
     std::ifstream notes(data_dir + "/notes.md");  // optional, written by people
     std::stringstream ss;
@@ -185,6 +217,12 @@ void RegisterReproduce(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
   c->add_option("--from", a->from, "rebuild the document from this outcomes.json instead of running");
+  c->add_option("--protocol", a->protocol, std::string(kProtocolFlagHelp) +
+                                               "; another protocol than heldout writes its plots and outcomes to "
+                                               "reproduction-<mode>/ next to --out");
+  c->add_option("--beside", a->beside,
+                "outcomes.json of the same suite under the other protocol: the main table shows both "
+                "(e.g. docs/reproduction-reference/outcomes.json)");
   c->add_option("--timeout", a->timeout_s, "give up after this many seconds (0: never)");
   c->add_flag("--fresh", a->fresh, "run every sweep again instead of reusing stored ones");
   c->add_flag("--no-bench", a->no_bench, "skip the plan-call benchmark");

@@ -228,6 +228,8 @@ void WriteHeader(const OutcomeTable& t, const json& run, std::ostringstream& md)
     md << "| weights the workers reported for " << task << " (model-set SHA-256) | " << list << " |\n";
   }
   md << "| machine | " << run.value("machine", "?") << " |\n";
+  md << "| evaluation protocol (docs/protocols.md) | "
+     << (run.contains("protocol") ? run["protocol"].value("mode", "heldout") : std::string("heldout")) << " |\n";
   md << "| experiments | " << run.value("experiments", json::array()).dump() << " |\n";
   std::set<int64_t> seeds;
   for (const auto& [k, c] : t.cells())
@@ -279,6 +281,27 @@ void WriteMainResult(const ReportInputs& in, const OutcomeTable& t, const json& 
     const std::string file = in.plots_dir + "/success-vs-K-" + task + ".svg";
     rep.files[file] = RenderSvg(p);
     md << "![" << p.title << "](" << file << ")\n";
+  }
+  if (in.other_protocol != nullptr) {
+    const std::string mine = in.run.contains("protocol") ? in.run["protocol"].value("mode", "heldout") : "heldout";
+    md << "\n### The main table under both protocols\n\n"
+          "Success % (mean ± std over seeds). `heldout` draws start/goal pairs from a separate evaluation set and "
+          "re-renders its frames; `reference` runs the paper's stack's protocol (pairs from the training set, stored "
+          "frames, the set-state substep, no floor on vanilla CEM, history 1, shifted warm start; docs/protocols.md). "
+          "The two columns use different pairs, so they are not matched episodes. The claims below use this "
+          "document's protocol ("
+       << mine << ").\n\n| task | method | K | " << mine << " | " << in.other_protocol_name
+       << " | paper |\n| --- | --- | --- | --- | --- | --- |\n";
+    for (const auto& task : kTasks)
+      for (const std::string m : {"bc", "mppi", "prism_mppi"})
+        for (int K : kKs) {
+          if (m == "bc" && K != kKs[0]) continue;
+          const CellOutcomes* a = t.Find(CellKey::Make(task, m, K));
+          const CellOutcomes* b = in.other_protocol->Find(CellKey::Make(task, m, K));
+          if (!a && !b) continue;
+          md << "| " << TaskName(task) << " | " << MethodName(m) << " | " << (m == "bc" ? std::string("-") : std::to_string(K))
+             << " | " << Ours(a) << " | " << Ours(b) << " | " << Paper(paper, task, m, K) << " |\n";
+        }
   }
   md << "\n### Paired statistics against vanilla MPPI (same task and K)\n\n"
         "diff = mean over seeds of (method − vanilla); paired t over the seeds; McNemar's exact test over the matched "

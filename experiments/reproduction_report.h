@@ -34,6 +34,10 @@ struct ReportInputs {
   double alpha = 0.05;
   double within = 0.05;  // "a few points" for the s = 1e4 asymptote claim
   std::string notes;     // a hand-written interpretation, appended as the last section (empty: none)
+  // The same suite under the other evaluation protocol (docs/protocols.md), shown beside the main
+  // table; null: not shown. run["protocol"] names this run's protocol (absent: heldout).
+  const OutcomeTable* other_protocol = nullptr;
+  std::string other_protocol_name;  // "reference" or "heldout"
 };
 
 struct Report {

@@ -17,7 +17,6 @@ using nlohmann::json;
 
 const std::set<std::string> kTopLevel = {"name", "grid", "episodes", "batch", "max_attempts", "planner", "protocol", "models"};
 const std::set<std::string> kGridAxes = {"task", "method", "K", "seed", "s"};
-const std::set<std::string> kProtocolKeys = {"goal_offset", "budget"};
 
 std::string Join(const std::vector<std::string>& v) {
   std::string out;
@@ -149,16 +148,11 @@ StatusOr<SweepPlan> ValidateAndPlan(const json& spec, const SweepLimits& limits,
   contract::EvalProtocol protocol;
   if (spec.contains("protocol")) {
     const json& p = spec["protocol"];
+    std::string field;
     if (!p.is_object()) {
-      c.Fail("/protocol", "must be an object {goal_offset, budget}, got " + TypeName(p));
-    } else {
-      for (const auto& [key, v] : p.items()) {
-        if (!kProtocolKeys.count(key)) {
-          c.Fail("/protocol/" + key, "unknown protocol field (known: goal_offset, budget)");
-          continue;
-        }
-        if (c.Integer(v, "/protocol/" + key, 1, key == "budget" ? 100000 : 10000)) (void)protocol.ApplyJson({{key, v}});
-      }
+      c.Fail("/protocol", "must be an object {mode, goal_offset, budget, ...}, got " + TypeName(p));
+    } else if (Status st = protocol.ApplyJson(p, &field); !st.ok()) {
+      c.Fail(field.empty() ? "/protocol" : "/protocol/" + field, st.message());
     }
   }
 

@@ -44,6 +44,15 @@ std::string EvalAssets::EvalSetPath(const std::string& task) const {
   return (std::filesystem::path(options_.data_dir) / (task + "-eval.h5")).string();
 }
 
+std::string EvalAssets::TrainSetPath(const std::string& task) const {
+  return (std::filesystem::path(options_.data_dir) / (task + "-train.h5")).string();
+}
+
+int AssetOptions::TrainEpisodes(const std::string& task) const {
+  if (train_episodes > 0) return train_episodes;
+  return task == "cube" ? 1000 : 2000;  // the shipped models' training sets (models/<task>/card.md)
+}
+
 nlohmann::json EvalAssets::Describe(const EpisodeDataset& d) const {
   const auto& a = d.attributes();
   return {{"path", d.path()},
@@ -53,49 +62,66 @@ nlohmann::json EvalAssets::Describe(const EpisodeDataset& d) const {
           {"image_size", d.image_size()}};
 }
 
-Status EvalAssets::Generate(const std::string& task, const std::string& path) {
+EvalAssets::SetSpec EvalAssets::Spec(const std::string& task, contract::PairSource role) const {
+  if (role == contract::PairSource::kTrainSet)
+    return {"training set", "--train", TrainSetPath(task), options_.TrainEpisodes(task), options_.train_seed,
+            options_.train_recipe};
+  return {"evaluation set", "--eval", EvalSetPath(task), options_.eval_episodes, options_.eval_seed, options_.eval_recipe};
+}
+
+Status EvalAssets::Generate(const std::string& task, const SetSpec& spec) {
   std::error_code ec;
   std::filesystem::create_directories(options_.data_dir, ec);
   if (ec) return FailedPrecondition("cannot create --data-dir '" + options_.data_dir + "': " + ec.message());
-  const std::string lock_path = (std::filesystem::path(options_.data_dir) / ("." + task + "-eval.lock")).string();
+  std::string lock_name(".");  // .<task>-eval.lock, .<task>-train.lock
+  lock_name += std::filesystem::path(spec.path).stem().string();
+  lock_name += ".lock";
+  const std::string lock_path = (std::filesystem::path(options_.data_dir) / lock_name).string();
   PRISM_ASSIGN_OR_RETURN(auto lock, FileLock::Acquire(lock_path));
-  if (std::filesystem::exists(path)) return Status::Ok();  // another worker made it while we waited
-  spdlog::info("event=eval_set_generate task={} episodes={} seed={} image_size={} path={}", task,
-               options_.eval_episodes, options_.eval_seed, options_.eval_image_size, path);
+  if (std::filesystem::exists(spec.path)) return Status::Ok();  // another worker made it while we waited
+  spdlog::info("event=data_set_generate set=\"{}\" task={} episodes={} seed={} image_size={} path={}", spec.what, task,
+               spec.episodes, spec.seed, options_.eval_image_size, spec.path);
   CollectOptions c;
   c.task = task;
-  c.episodes = options_.eval_episodes;
-  c.seed = options_.eval_seed;
+  c.episodes = spec.episodes;
+  c.seed = spec.seed;
   c.image_size = options_.eval_image_size;
-  PRISM_RETURN_IF_ERROR(ApplyCollectRecipe(options_.eval_recipe, &c));
-  c.out = path;
+  PRISM_RETURN_IF_ERROR(ApplyCollectRecipe(spec.recipe, &c));
+  c.out = spec.path;
   c.workers = std::max(1, options_.collect_threads);
   c.progress = false;
   PRISM_ASSIGN_OR_RETURN(CollectSummary s, Collect(c));
-  spdlog::info("event=eval_set_ready task={} episodes={} frames={} seconds={:.1f}", task, s.episodes, s.frames, s.seconds);
+  spdlog::info("event=data_set_ready set=\"{}\" task={} episodes={} frames={} seconds={:.1f}", spec.what, task, s.episodes,
+               s.frames, s.seconds);
   return Status::Ok();
 }
 
 StatusOr<const EpisodeDataset*> EvalAssets::EvalSet(const std::string& task) {
+  return PairSet(task, contract::PairSource::kEvalSet);
+}
+
+StatusOr<const EpisodeDataset*> EvalAssets::PairSet(const std::string& task, contract::PairSource role) {
   std::lock_guard lock(mu_);
-  if (auto it = sets_.find(task); it != sets_.end()) return it->second.get();
-  const std::string path = EvalSetPath(task);
-  if (!std::filesystem::exists(path)) PRISM_RETURN_IF_ERROR(Generate(task, path).WithContext("evaluation set for " + task));
+  const std::string key = task + (role == contract::PairSource::kTrainSet ? "#train" : "");
+  if (auto it = sets_.find(key); it != sets_.end()) return it->second.get();
+  const SetSpec spec = Spec(task, role);
+  const std::string& path = spec.path;
+  if (!std::filesystem::exists(path)) PRISM_RETURN_IF_ERROR(Generate(task, spec).WithContext(spec.what + " for " + task));
   PRISM_ASSIGN_OR_RETURN(auto data, EpisodeDataset::Open(path));
   const auto& a = data->attributes();
   const bool seed_ok = a.contains("seed") && a["seed"].is_number_integer() &&
-                       a["seed"].get<int64_t>() == static_cast<int64_t>(options_.eval_seed);
-  if (a.contains("recipe") && a["recipe"] != options_.eval_recipe)
-    return FailedPrecondition("evaluation set '" + path + "' was collected with recipe " + a["recipe"].dump() +
-                              ", but this worker expects --eval-recipe " + options_.eval_recipe +
+                       a["seed"].get<int64_t>() == static_cast<int64_t>(spec.seed);
+  if (a.contains("recipe") && a["recipe"] != spec.recipe)
+    return FailedPrecondition(spec.what + " '" + path + "' was collected with recipe " + a["recipe"].dump() +
+                              ", but this worker expects " + spec.flag + "-recipe " + spec.recipe +
                               "; delete the file or pass a matching flag");
-  if (!seed_ok || data->episodes() != options_.eval_episodes)
-    return FailedPrecondition("evaluation set '" + path + "' has seed " + (a.contains("seed") ? a["seed"].dump() : "?") +
-                              " and " + std::to_string(data->episodes()) + " episodes, but this worker expects --eval-seed " +
-                              std::to_string(options_.eval_seed) + " and --eval-episodes " +
-                              std::to_string(options_.eval_episodes) + "; delete the file or pass matching flags");
+  if (!seed_ok || data->episodes() != spec.episodes)
+    return FailedPrecondition(spec.what + " '" + path + "' has seed " + (a.contains("seed") ? a["seed"].dump() : "?") +
+                              " and " + std::to_string(data->episodes()) + " episodes, but this worker expects " +
+                              spec.flag + "-seed " + std::to_string(spec.seed) + " and " + spec.flag + "-episodes " +
+                              std::to_string(spec.episodes) + "; delete the file or pass matching flags");
   const EpisodeDataset* out = data.get();
-  sets_[task] = std::move(data);
+  sets_[key] = std::move(data);
   return out;
 }
 

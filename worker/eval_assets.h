@@ -1,13 +1,16 @@
-// What a worker loads to run jobs: evaluation sets and models, cached for the
-// life of the process (read-only after loading, shared by all episode threads).
+// What a worker loads to run jobs: the sets start/goal pairs come from and models,
+// cached for the life of the process (read-only after loading, shared by all episode threads).
 //
-// Evaluation sets live at <data_dir>/<task>-eval.h5. A missing one is made
-// here, deterministically, with Collect(task, eval_episodes, eval_seed,
-// image_size, eval_recipe): under an exclusive flock on <data_dir>/.<task>-eval.lock (so
-// two workers on one machine don't both make it), written to a temporary file
-// and renamed into place by the dataset writer. The same flags give the same
-// file on every machine. An existing file whose seed or episode count differs
-// from the flags is refused (delete it or pass matching flags).
+// Evaluation sets live at <data_dir>/<task>-eval.h5; training sets, which the reference
+// protocol draws its pairs from (protocol.pairs = "train"), at <data_dir>/<task>-train.h5.
+// A missing one is made here, deterministically, with Collect(task, episodes, seed,
+// image_size, recipe) from the --eval-* or --train-* flags: under an exclusive flock on
+// <data_dir>/.<task>-eval.lock (.<task>-train.lock) (so two workers on one machine don't
+// both make it), written to a temporary file and renamed into place by the dataset writer.
+// The same flags give the same file on every machine. An existing file whose seed,
+// episode count or recipe differs from the flags is refused (delete it or pass matching
+// flags). The training-set defaults (seed 0, recipe v1, PushT 2,000 and Cube 1,000
+// episodes) remake the shipped models' training sets.
 //
 // Models: a job names a model set (common/contract/model_ref.h), loaded from
 // <models_dir>/<name>/wm.safetensors (+ prior.safetensors when the method uses the
@@ -23,6 +26,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/contract/eval_protocol.h"
 #include "common/contract/model_ref.h"
 #include "common/dataset/episode_dataset.h"
 #include "common/evaluation/evaluation.h"
@@ -39,6 +43,11 @@ struct AssetOptions {
   // models' evaluation set; v2 the reference's pace). An existing file with another "recipe" is refused.
   std::string eval_recipe = "v1";
   int collect_threads = 1;
+  // The training set (reference protocol): episodes (0: the task's shipped default), seed, recipe.
+  int train_episodes = 0;
+  uint64_t train_seed = 0;
+  std::string train_recipe = "v1";
+  int TrainEpisodes(const std::string& task) const;
 };
 
 // A loaded model set and the digests of the files it was loaded from.
@@ -56,18 +65,28 @@ class EvalAssets {
   explicit EvalAssets(AssetOptions options) : options_(std::move(options)) {}
 
   StatusOr<const EpisodeDataset*> EvalSet(const std::string& task);
+  // The set a job's start/goal pairs come from: the evaluation set or the training set.
+  StatusOr<const EpisodeDataset*> PairSet(const std::string& task, contract::PairSource role);
   // The model set `ref` names under --models-dir. A pinned digest that differs from the files' is
   // FailedPrecondition naming both digests.
   StatusOr<LoadedModels> Models(const contract::ModelRef& ref, bool need_prior);
   // {"path", "seed", "episodes", "frames", "image_size"} of a loaded set.
   nlohmann::json Describe(const EpisodeDataset& data) const;
   std::string EvalSetPath(const std::string& task) const;
+  std::string TrainSetPath(const std::string& task) const;
 
  private:
-  Status Generate(const std::string& task, const std::string& path);
+  struct SetSpec {
+    std::string what, flag, path;  // "evaluation set", "--eval", <data_dir>/<task>-eval.h5
+    int episodes;
+    uint64_t seed;
+    std::string recipe;
+  };
+  SetSpec Spec(const std::string& task, contract::PairSource role) const;
+  Status Generate(const std::string& task, const SetSpec& spec);
   AssetOptions options_;
   std::mutex mu_;
-  std::map<std::string, std::unique_ptr<EpisodeDataset>> sets_;
+  std::map<std::string, std::unique_ptr<EpisodeDataset>> sets_;  // by task (+ "#train")
   std::map<std::string, LoadedModels> models_;  // by name (+ "#prior")
 };
 

@@ -23,7 +23,7 @@ StatusOr<JobOutput> RunJob(const json& payload, EvalAssets& assets, int threads,
   o.progress = false;
   const int first = spec.first_episode, count = spec.episodes;
 
-  PRISM_ASSIGN_OR_RETURN(const EpisodeDataset* data, assets.EvalSet(o.task));
+  PRISM_ASSIGN_OR_RETURN(const EpisodeDataset* data, assets.PairSet(o.task, o.protocol.pairs));
   ModelBundle models;
   json models_used = nullptr;
   if (!MethodIsOracle(o.method)) {
@@ -40,7 +40,7 @@ StatusOr<JobOutput> RunJob(const json& payload, EvalAssets& assets, int threads,
     PRISM_ASSIGN_OR_RETURN(EvalResult r, RunEvaluation(o, *data, models));
     for (const EpisodeRecord& rec : r.records) out.records.push_back(rec.ToJson());
   }
-  out.run = {{"eval_set", assets.Describe(*data)},
+  out.run = {{"eval_set", assets.Describe(*data)},  // the pair set (the training set under protocol pairs "train")
              {"protocol", o.protocol.ToJson()},
              {"threads", o.threads},
              {"models", models_used},

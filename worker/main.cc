@@ -21,11 +21,18 @@ int main(int argc, char** argv) {
   app.add_flag("--exit-when-idle", o.exit_when_idle, "exit when the server has no job to give");
   app.add_option("--name", o.name, "worker name shown in the job table (default host:pid)");
   app.add_option("--poll-ms", o.poll_ms, "wait between claims while the queue is empty")->check(CLI::Range(10, 600000))->capture_default_str();
-  app.add_option("--data-dir", o.assets.data_dir, "evaluation sets: <dir>/<task>-eval.h5 (made here when missing)")->capture_default_str();
+  app.add_option("--data-dir", o.assets.data_dir, "evaluation sets <dir>/<task>-eval.h5 and training sets <dir>/<task>-train.h5 (made here when missing)")->capture_default_str();
   app.add_option("--models-dir", o.assets.models_dir, "model sets: <dir>/<name>/wm.safetensors, prior.safetensors (a sweep names a set; the default set of a task is named after the task)")->capture_default_str();
   app.add_option("--eval-episodes", o.assets.eval_episodes, "episodes of a generated evaluation set (an existing one must match)")->check(CLI::Range(1, 1000000))->capture_default_str();
   app.add_option("--eval-seed", o.assets.eval_seed, "seed of a generated evaluation set (an existing one must match)")->capture_default_str();
   app.add_option("--eval-recipe", o.assets.eval_recipe, "collection recipe of a generated evaluation set (v1, v2)")
+      ->check(CLI::IsMember({"v1", "v2"}))->capture_default_str();
+  app.add_option("--train-episodes", o.assets.train_episodes,
+                 "episodes of a generated training set, which the reference protocol draws pairs from (0: the shipped "
+                 "models' set, pusht 2000, cube 1000; an existing one must match)")
+      ->check(CLI::Range(0, 1000000))->capture_default_str();
+  app.add_option("--train-seed", o.assets.train_seed, "seed of a generated training set")->capture_default_str();
+  app.add_option("--train-recipe", o.assets.train_recipe, "collection recipe of a generated training set (v1, v2)")
       ->check(CLI::IsMember({"v1", "v2"}))->capture_default_str();
   app.add_option("--eval-image-size", o.assets.eval_image_size, "image size of a generated evaluation set")->check(CLI::Range(8, 1024))->capture_default_str();
   app.add_option("--test-delay-ms", o.test_delay_ms, "testing only: wait this long after each claim, heartbeating")->group("Testing");

@@ -1,21 +1,127 @@
 #include "common/contract/eval_protocol.h"
 
+#include <set>
+
 #include "common/contract/field_reader.h"
 
 namespace prism::contract {
+namespace {
 
-Status EvalProtocol::ApplyJson(const nlohmann::json& j) {
+const std::set<std::string> kFields = {"goal_offset",   "budget",        "mode",    "pairs",     "stored_frames",
+                                       "set_state_substep", "cem_std_floor", "history", "warm_start"};
+constexpr const char* kFieldList =
+    "goal_offset, budget, mode, pairs, stored_frames, set_state_substep, cem_std_floor, history, warm_start";
+
+}  // namespace
+
+const char* PairSourceName(PairSource p) { return p == PairSource::kTrainSet ? "train" : "eval"; }
+const char* WarmStartName(WarmStart w) { return w == WarmStart::kShift ? "shift" : "reset"; }
+
+EvalProtocol EvalProtocol::Reference() {
+  EvalProtocol p;
+  p.pairs = PairSource::kTrainSet;
+  p.stored_frames = true;
+  p.set_state_substep = true;
+  p.cem_std_floor = false;
+  p.history = 1;
+  p.warm_start = WarmStart::kShift;
+  return p;
+}
+
+std::optional<EvalProtocol> EvalProtocol::Preset(const std::string& mode) {
+  if (mode == "heldout") return Heldout();
+  if (mode == "reference") return Reference();
+  return std::nullopt;
+}
+
+bool EvalProtocol::SwitchesEqual(const EvalProtocol& o) const {
+  return pairs == o.pairs && stored_frames == o.stored_frames && set_state_substep == o.set_state_substep &&
+         cem_std_floor == o.cem_std_floor && history == o.history && warm_start == o.warm_start;
+}
+
+std::string EvalProtocol::Mode() const {
+  if (SwitchesEqual(Heldout())) return "heldout";
+  if (SwitchesEqual(Reference())) return "reference";
+  return "custom";
+}
+
+Status EvalProtocol::ApplyJson(const nlohmann::json& j, std::string* bad_field) {
+  if (bad_field) bad_field->clear();
   if (!j.is_object()) return InvalidArgument("protocol must be a JSON object, got " + DescribeJson(j));
   for (const auto& [k, v] : j.items())
-    if (k != "goal_offset" && k != "budget")
-      return InvalidArgument("unknown protocol field '" + k + "' (known: goal_offset, budget)");
-  FieldReader r(j, "protocol");
+    if (!kFields.count(k)) {
+      if (bad_field) *bad_field = k;
+      return InvalidArgument("unknown protocol field '" + k + "' (known: " + std::string(kFieldList) + ")");
+    }
   EvalProtocol p = *this;
-  p.goal_offset = static_cast<int>(r.OptionalInt("goal_offset", 1, 100000).value_or(goal_offset));
-  p.budget = static_cast<int>(r.OptionalInt("budget", 1, 100000).value_or(budget));
-  PRISM_RETURN_IF_ERROR(r.status());
+  auto fail = [&](const std::string& field, const std::string& what) {
+    if (bad_field) *bad_field = field;
+    return InvalidArgument("protocol." + field + " " + what + ", got " + DescribeJson(j[field]));
+  };
+  // The preset first, so the other fields override it; goal_offset and budget are not part of it.
+  if (j.contains("mode")) {
+    const auto& m = j["mode"];
+    const std::optional<EvalProtocol> preset = m.is_string() ? Preset(m.get<std::string>()) : std::nullopt;
+    if (!preset && m != "custom") return fail("mode", "must be \"heldout\", \"reference\" or \"custom\"");
+    if (preset) {  // "custom" (what ToJson writes for a mix) applies no preset: the fields say everything
+      const int g = p.goal_offset, b = p.budget;
+      p = *preset;
+      p.goal_offset = g, p.budget = b;
+    }
+  }
+  auto choice = [&](const char* field, const char* a, const char* b, bool* is_b) -> Status {
+    if (!j.contains(field)) return Status::Ok();
+    const auto& v = j[field];
+    if (v.is_string() && (v == a || v == b)) {
+      *is_b = v == b;
+      return Status::Ok();
+    }
+    return fail(field, std::string("must be \"") + a + "\" or \"" + b + "\"");
+  };
+  bool train = p.pairs == PairSource::kTrainSet, shift = p.warm_start == WarmStart::kShift;
+  PRISM_RETURN_IF_ERROR(choice("pairs", "eval", "train", &train));
+  PRISM_RETURN_IF_ERROR(choice("warm_start", "reset", "shift", &shift));
+  p.pairs = train ? PairSource::kTrainSet : PairSource::kEvalSet;
+  p.warm_start = shift ? WarmStart::kShift : WarmStart::kReset;
+  for (const char* field : {"stored_frames", "set_state_substep", "cem_std_floor"}) {
+    if (!j.contains(field)) continue;
+    if (!j[field].is_boolean()) return fail(field, "must be true or false");
+    const bool v = j[field].get<bool>();
+    if (std::string(field) == "stored_frames") p.stored_frames = v;
+    else if (std::string(field) == "set_state_substep") p.set_state_substep = v;
+    else p.cem_std_floor = v;
+  }
+  struct IntField {
+    const char* name;
+    int64_t lo, hi;
+    int* dst;
+  };
+  for (const IntField& f : {IntField{"goal_offset", 1, 10000, &p.goal_offset}, IntField{"budget", 1, 100000, &p.budget},
+                            IntField{"history", 0, 16, &p.history}}) {
+    if (!j.contains(f.name)) continue;
+    FieldReader r(j, "protocol");
+    const std::optional<int64_t> v = r.OptionalInt(f.name, f.lo, f.hi);
+    if (!r.status().ok() || !v) {
+      if (bad_field) *bad_field = f.name;
+      return r.status().ok() ? fail(f.name, "must be an integer") : r.status();
+    }
+    *f.dst = static_cast<int>(*v);
+  }
   *this = p;
   return Status::Ok();
+}
+
+nlohmann::json EvalProtocol::ToJson() const {
+  nlohmann::json j = {{"goal_offset", goal_offset}, {"budget", budget}};
+  if (SwitchesEqual(Heldout())) return j;
+  j["mode"] = Mode();
+  j["pairs"] = PairSourceName(pairs);
+  j["stored_frames"] = stored_frames;
+  j["set_state_substep"] = set_state_substep;
+  j["cem_std_floor"] = cem_std_floor;
+  j["history"] = history;
+  j["warm_start"] = WarmStartName(warm_start);
+  return j;
 }
 
 }  // namespace prism::contract

@@ -1,6 +1,34 @@
 // EvalProtocol: the evaluation protocol's settings as they travel in a job (see
-// common/evaluation/protocol.h for what they mean and how start/goal pairs are chosen).
+// common/evaluation/protocol.h for how start/goal pairs are chosen, and docs/protocols.md for
+// what each switch does and which line of the reference stack it reproduces).
+//
+// Two named modes set the six switches together; each switch can also be set on its own (an
+// ablation). `heldout` (the default) is this system's stricter evaluation; `reference` is the
+// paper's stack (stable-worldmodel) as it runs:
+//
+//   switch             heldout                                reference
+//   pairs              "eval": a separate evaluation set      "train": the models' training set
+//   stored_frames      false: goal and first observation      true: the dataset's stored frames
+//                      re-rendered from the simulator state
+//   set_state_substep  false: setting a state is a copy       true: one physics substep after it
+//                                                            (PushT's _set_state; Cube: no-op)
+//   cem_std_floor      true: vanilla CEM's refit std >=       false: no floor on vanilla CEM's
+//                      sigma_floor                            refit (the fused sigma keeps it)
+//   history            0: the world model's full history      1: only z_t; the rollout grows the
+//                      of real embeddings (3)                 context from predicted embeddings
+//   warm_start         "reset": each plan call starts from    "shift": the unexecuted tail of the
+//                      the method's initial distribution      last plan, zero-padded, is the next
+//                                                            call's default mean (std reset)
+//
+// JSON: {"goal_offset", "budget", "mode", "pairs", "stored_frames", "set_state_substep",
+// "cem_std_floor", "history", "warm_start"}, every field optional; "mode" applies its preset
+// first, the other fields then override it ("custom" applies none). ToJson() writes goal_offset and budget only while
+// every switch is at its heldout value (so payloads of the default protocol are unchanged), else
+// every field, with "mode" = "heldout", "reference" or "custom" (derived from the switches).
 #pragma once
+
+#include <optional>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -8,14 +36,37 @@
 
 namespace prism::contract {
 
-struct EvalProtocol {
-  int goal_offset = 25;  // env steps from the start frame to the goal frame
-  int budget = 50;       // env steps an episode may take
+enum class PairSource { kEvalSet, kTrainSet };
+enum class WarmStart { kReset, kShift };
 
-  // Applies the fields present in `j` ({"goal_offset": .., "budget": ..}, each an integer in
-  // [1, 100000]) on top of *this; unknown keys and wrong types are errors, *this unchanged then.
-  Status ApplyJson(const nlohmann::json& j);
-  nlohmann::json ToJson() const { return {{"goal_offset", goal_offset}, {"budget", budget}}; }
+struct EvalProtocol {
+  int goal_offset = 25;  // env steps from the start frame to the goal frame, in [1, 10000]
+  int budget = 50;       // env steps an episode may take, in [1, 100000]
+
+  PairSource pairs = PairSource::kEvalSet;
+  bool stored_frames = false;
+  bool set_state_substep = false;
+  bool cem_std_floor = true;
+  int history = 0;  // real embeddings fed at plan time, in [0, 16]; 0 = all the world model takes
+  WarmStart warm_start = WarmStart::kReset;
+
+  static EvalProtocol Heldout() { return {}; }
+  static EvalProtocol Reference();
+  // "heldout", "reference", or nullopt for another name.
+  static std::optional<EvalProtocol> Preset(const std::string& mode);
+
+  // "heldout" or "reference" when every switch matches that preset, else "custom".
+  std::string Mode() const;
+  bool SwitchesEqual(const EvalProtocol& o) const;
+
+  // Applies the fields present in `j` on top of *this (see the header comment); unknown keys,
+  // wrong types and out-of-range values are errors naming the field, *this unchanged then. With
+  // `bad_field`, the offending field's name is written there ("" for a non-object).
+  Status ApplyJson(const nlohmann::json& j, std::string* bad_field = nullptr);
+  nlohmann::json ToJson() const;
 };
+
+const char* PairSourceName(PairSource p);  // "eval", "train"
+const char* WarmStartName(WarmStart w);    // "reset", "shift"
 
 }  // namespace prism::contract

@@ -200,6 +200,7 @@ StatusOr<CollectSummary> Collect(const CollectOptions& o) {
                           {"max_steps", max_steps},
                           {"action_dim", probe->action_dim()},
                           {"task_options", probe->options()},
+                          {"render_style", probe->render_style()},
                           {"git_commit", PRISM_GIT_COMMIT}};  // no timings: the same seed gives the same bytes
   if (o.continue_after_goal) attrs["continue_after_goal"] = true;
   if (!o.recipe.empty()) attrs["recipe"] = o.recipe;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <mutex>
 #include <type_traits>
 
 static_assert(std::is_same_v<hid_t, int64_t>, "HDF5 >= 1.10 uses 64-bit hid_t");
@@ -307,6 +308,10 @@ Status EpisodeDataset::ReadPixels(int64_t row, int64_t count, uint8_t* out) cons
   if (row < 0 || count < 0 || row + count > frames_)
     return OutOfRange("pixels rows [" + std::to_string(row) + ", " + std::to_string(row + count) + ") outside " +
                       std::to_string(frames_) + " frames");
+  // The Debian libhdf5 is not built thread-safe: one read at a time in this process (episode
+  // threads read stored frames under protocol.stored_frames).
+  static std::mutex hdf5_mu;
+  std::lock_guard lock(hdf5_mu);
   const hsize_t p = static_cast<hsize_t>(image_size_);
   hsize_t start[4] = {static_cast<hsize_t>(row), 0, 0, 0}, cnt[4] = {static_cast<hsize_t>(count), p, p, 3};
   hid_t fspace = H5Dget_space(d_pixels_);

@@ -20,11 +20,20 @@ Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const 
   EpisodeGoal goal;
   goal.state = data.SimState(sg.goal_row);
   const int size = policy.image_size();
+  if (size > 0 && protocol.stored_frames && data.image_size() != size)
+    return FailedPrecondition("protocol.stored_frames needs the dataset's frames at the model's image size: '" +
+                              data.path() + "' stores " + std::to_string(data.image_size()) + " px, the model takes " +
+                              std::to_string(size));
   if (size > 0) {
-    PRISM_RETURN_IF_ERROR(task.SetState(goal.state).WithContext("goal state of row " + std::to_string(sg.goal_row)));
-    PRISM_RETURN_IF_ERROR(task.Render(size, &goal.image));
+    if (protocol.stored_frames) {
+      PRISM_RETURN_IF_ERROR(data.ReadImage(sg.goal_row, &goal.image));
+    } else {
+      PRISM_RETURN_IF_ERROR(task.SetState(goal.state).WithContext("goal state of row " + std::to_string(sg.goal_row)));
+      PRISM_RETURN_IF_ERROR(task.Render(size, &goal.image));
+    }
   }
   PRISM_RETURN_IF_ERROR(task.SetState(data.SimState(sg.start_row)).WithContext("start state of row " + std::to_string(sg.start_row)));
+  if (protocol.set_state_substep) task.SettleAfterSetState();
   PRISM_RETURN_IF_ERROR(policy.Begin(goal, episode_key));
   Eigen::MatrixXf actions;
   Eigen::Index next = 0;
@@ -50,7 +59,8 @@ Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const 
   double plan_ms_total = 0, prior_ms_total = 0;
   for (int t = 0; t < protocol.budget; ++t) {
     if (size > 0 && t % every == 0) {
-      PRISM_RETURN_IF_ERROR(task.Render(size, &obs));
+      if (t == 0 && protocol.stored_frames) PRISM_RETURN_IF_ERROR(data.ReadImage(sg.start_row, &obs));
+      else PRISM_RETURN_IF_ERROR(task.Render(size, &obs));
       PRISM_RETURN_IF_ERROR(policy.Observe(obs));
     }
     if (next >= actions.cols()) {
@@ -100,9 +110,10 @@ StatusOr<std::unique_ptr<Policy>> MakePolicy(Method method, const PlannerConfig&
 StatusOr<EpisodeWorkers> MakeEpisodeWorkers(const EvalOptions& o, int threads, const ModelBundle& models,
                                             const ActionScaler& dataset_scaler) {
   EpisodeWorkers w;
+  const PlannerConfig planner = ProtocolPlanner(o.protocol, o.method, o.planner);
   for (int i = 0; i < threads; ++i) {
     PRISM_ASSIGN_OR_RETURN(auto t, o.make_task ? o.make_task() : MakeTask(o.task, o.task_options));
-    PRISM_ASSIGN_OR_RETURN(auto p, MakePolicy(o.method, o.planner, models, *t, dataset_scaler));
+    PRISM_ASSIGN_OR_RETURN(auto p, MakePolicy(o.method, planner, models, *t, dataset_scaler));
     w.tasks.push_back(std::move(t));
     w.policies.push_back(std::move(p));
   }

@@ -6,6 +6,17 @@
 
 namespace prism {
 
+PlannerConfig ProtocolPlanner(const EvalProtocol& protocol, Method method, PlannerConfig planner) {
+  if (method == Method::kCem) planner.cem_std_floor = protocol.cem_std_floor;
+  planner.observed_history = protocol.history;
+  planner.shift_warm_start = protocol.warm_start == contract::WarmStart::kShift;
+  return planner;
+}
+
+std::string PairSetFile(const std::string& task, const EvalProtocol& protocol) {
+  return task + (protocol.pairs == contract::PairSource::kTrainSet ? "-train.h5" : "-eval.h5");
+}
+
 StatusOr<std::vector<StartGoal>> ChooseStartGoals(const EpisodeDataset& data, const EvalProtocol& protocol,
                                                   uint64_t seed, int count) {
   std::vector<StartGoal> eligible;

@@ -57,7 +57,7 @@ Status LatentPlanner::SetActionBox(const Eigen::VectorXf& low, const Eigen::Vect
 
 Status LatentPlanner::Plan(const Eigen::Ref<const Eigen::VectorXf>& history,
                            const Eigen::Ref<const Eigen::VectorXf>& goal, uint64_t key, Eigen::VectorXf* plan,
-                           PlanCallStats* stats) {
+                           PlanCallStats* stats, const Eigen::VectorXf* default_mean) {
   const auto t0 = std::chrono::steady_clock::now();
   const int d = model_->embed_dim();
   if (history.size() != static_cast<Eigen::Index>(model_->config().history) * d || goal.size() != d)
@@ -71,7 +71,8 @@ Status LatentPlanner::Plan(const Eigen::Ref<const Eigen::VectorXf>& history,
     if (stats) stats->prior_ms = stats->plan_ms = MsSince(t0);
     return Status::Ok();
   }
-  PRISM_RETURN_IF_ERROR(InitialDistribution(mode, config_, plan_size_, uses_prior ? &prior_out_ : nullptr, &init_));
+  PRISM_RETURN_IF_ERROR(InitialDistribution(mode, config_, plan_size_, uses_prior ? &prior_out_ : nullptr, &init_,
+                                             default_mean));
   if (stats) stats->prior_ms = MsSince(t0);
   cost_.Bind(history, goal);
   planner_->Plan(init_, key, cost_, &result_);

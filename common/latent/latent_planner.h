@@ -33,9 +33,11 @@ class LatentPlanner {
 
   // history: config.history embeddings (oldest first, the last is z_t); goal: z_g.
   // `key` carries all randomness (derive it from seed, episode and call index).
-  // Writes H*B*A normalised actions into *plan.
+  // Writes H*B*A normalised actions into *plan. `default_mean` (H*B*A values, null: 0) is the
+  // planner's default mean mu_pi (prior_fusion.h), the reference's warm start across calls.
   Status Plan(const Eigen::Ref<const Eigen::VectorXf>& history, const Eigen::Ref<const Eigen::VectorXf>& goal,
-              uint64_t key, Eigen::VectorXf* plan, PlanCallStats* stats = nullptr);
+              uint64_t key, Eigen::VectorXf* plan, PlanCallStats* stats = nullptr,
+              const Eigen::VectorXf* default_mean = nullptr);
 
   // The task's action box in normalised space (A values each, low < high). With
   // config.clip_actions every candidate is clamped into it (tiled over H*B);

@@ -39,6 +39,7 @@ Status PlannerConfig::Validate() const {
   if (!(prior_scale > 0)) return bad("prior_scale", std::to_string(prior_scale), "s must be > 0");
   if (receding_horizon < 0 || receding_horizon > horizon)
     return bad("receding_horizon", std::to_string(receding_horizon), "must be in [0, horizon]");
+  if (observed_history < 0) return bad("observed_history", std::to_string(observed_history), "must be >= 0");
   return Status::Ok();
 }
 

@@ -30,6 +30,19 @@ struct PlannerConfig {
   // `prism bench plan`, whose random models have no action scaler.
   bool clip_actions = false;
 
+  // Set by the evaluation protocol (common/contract/eval_protocol.h), not by planner JSON: they are
+  // properties of how the reference stack runs the planner, switched together by protocol mode.
+  //   cem_std_floor     CEM clamps its refit std at sigma_floor (false: no clamp, the reference
+  //                     solver; the protocol switch turns it off for vanilla CEM only, PRISM-CEM
+  //                     keeps the floor that belongs to PRISM)
+  //   observed_history  real embeddings given to the predictor at plan time, the rest of its
+  //                     history padded with the oldest of them (0: the world model's full history)
+  //   shift_warm_start  each plan call's default mean is the unexecuted tail of the previous plan,
+  //                     zero-padded (the reference's warm start); false: mu_pi = 0 at every call
+  bool cem_std_floor = true;
+  int observed_history = 0;
+  bool shift_warm_start = false;
+
   // Blocks executed per plan call (receding_horizon, or horizon when 0).
   int ExecutedBlocks() const { return receding_horizon == 0 ? horizon : receding_horizon; }
   // Number of actions in a flattened plan of action dimension A: H * B * A.

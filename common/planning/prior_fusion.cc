@@ -12,8 +12,12 @@ void FuseProductOfGaussians(const DiagonalGaussian& d, const DiagonalGaussian& p
 }
 
 Status InitialDistribution(InitMode mode, const PlannerConfig& config, int plan_size,
-                           const DiagonalGaussian* prior, DiagonalGaussian* out) {
-  DiagonalGaussian def{Eigen::VectorXf::Zero(plan_size), Eigen::VectorXf::Constant(plan_size, config.sigma_pi)};
+                           const DiagonalGaussian* prior, DiagonalGaussian* out, const Eigen::VectorXf* default_mean) {
+  if (default_mean != nullptr && default_mean->size() != plan_size)
+    return InvalidArgument("default mean has " + std::to_string(default_mean->size()) + " values, the plan has " +
+                           std::to_string(plan_size) + " (H*B*A)");
+  DiagonalGaussian def{default_mean ? *default_mean : Eigen::VectorXf::Zero(plan_size),
+                       Eigen::VectorXf::Constant(plan_size, config.sigma_pi)};
   if (mode == InitMode::kNone) {
     *out = std::move(def);
     return Status::Ok();

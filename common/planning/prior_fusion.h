@@ -19,12 +19,14 @@ namespace prism {
 void FuseProductOfGaussians(const DiagonalGaussian& planner_default, const DiagonalGaussian& prior,
                             float prior_scale, float sigma_floor, DiagonalGaussian* out);
 
-// The initial distribution for `mode`:
-//   none        (0, sigma_pi)
-//   warm_start  (mu_p, sigma_pi)
-//   pog         FuseProductOfGaussians((0, sigma_pi), (mu_p, sigma_p), s, floor)
-// `prior` may be null for kNone; otherwise it is required.
+// The initial distribution for `mode`, with mu_pi = *default_mean (null: 0):
+//   none        (mu_pi, sigma_pi)
+//   warm_start  (mu_p, sigma_pi)                  (mu_pi plays no part)
+//   pog         FuseProductOfGaussians((mu_pi, sigma_pi), (mu_p, sigma_p), s, floor)
+// `prior` may be null for kNone; otherwise it is required. A non-zero mu_pi is the reference
+// stack's warm start across plan calls (PlannerConfig::shift_warm_start).
 Status InitialDistribution(InitMode mode, const PlannerConfig& config, int plan_size,
-                           const DiagonalGaussian* prior, DiagonalGaussian* out);
+                           const DiagonalGaussian* prior, DiagonalGaussian* out,
+                           const Eigen::VectorXf* default_mean = nullptr);
 
 }  // namespace prism

@@ -1,5 +1,7 @@
 #include "common/policy/latent_policy.h"
 
+#include <algorithm>
+
 #include "common/util/random.h"
 
 namespace prism {
@@ -31,16 +33,26 @@ StatusOr<std::unique_ptr<LatentPolicy>> LatentPolicy::Create(Method method, cons
   return std::unique_ptr<LatentPolicy>(new LatentPolicy(std::move(planner), model, *scaler));
 }
 
+void ShiftPlan(const Eigen::VectorXf& last_plan, Eigen::Index executed, Eigen::VectorXf* out) {
+  const Eigen::Index n = last_plan.size(), keep = std::max<Eigen::Index>(0, n - executed);
+  out->setZero(n);
+  out->head(keep) = last_plan.tail(keep);
+}
+
 Status LatentPolicy::Begin(const EpisodeGoal& goal, uint64_t episode_key) {
   episode_key_ = episode_key;
   seen_.clear();
+  has_last_plan_ = false;
   return model_->Encode(goal.image, &enc_ws_, &goal_);
 }
 
 Status LatentPolicy::Observe(const Image& observation) {
   PRISM_RETURN_IF_ERROR(model_->Encode(observation, &enc_ws_, &z_));
   seen_.push_back(z_);
-  while (static_cast<int>(seen_.size()) > model_->config().history) seen_.pop_front();
+  const int keep = planner_->config().observed_history > 0
+                       ? std::min(planner_->config().observed_history, model_->config().history)
+                       : model_->config().history;
+  while (static_cast<int>(seen_.size()) > keep) seen_.pop_front();
   return Status::Ok();
 }
 
@@ -51,10 +63,17 @@ Status LatentPolicy::Act(const Task& task, int call_index, Eigen::MatrixXf* acti
   const int pad = hist - static_cast<int>(seen_.size());
   for (int h = 0; h < hist; ++h) history_.segment(static_cast<Eigen::Index>(h) * d, d) = seen_[std::max(0, h - pad)];
   PlanCallStats ps;
-  PRISM_RETURN_IF_ERROR(planner_->Plan(history_, goal_, DeriveKey({episode_key_, static_cast<uint64_t>(call_index)}),
-                                       &plan_, &ps));
   const PlannerConfig& c = planner_->config();
   const int a = task.action_dim(), steps = c.ExecutedBlocks() * c.action_block;
+  const Eigen::VectorXf* default_mean = nullptr;
+  if (c.shift_warm_start && has_last_plan_) {
+    // The reference's warm start: the unexecuted tail of the last plan moves to the front, zeros after it.
+    ShiftPlan(plan_, static_cast<Eigen::Index>(steps) * a, &shifted_);
+    default_mean = &shifted_;
+  }
+  PRISM_RETURN_IF_ERROR(planner_->Plan(history_, goal_, DeriveKey({episode_key_, static_cast<uint64_t>(call_index)}),
+                                       &plan_, &ps, default_mean));
+  has_last_plan_ = true;
   *actions = Eigen::Map<const Eigen::MatrixXf>(plan_.data(), a, steps);
   scaler_.Inverse(actions->data(), steps);
   if (stats) {

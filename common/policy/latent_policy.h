@@ -1,8 +1,10 @@
 // LatentPolicy: a world-model method (bc, mppi, mppi_warm, prism_mppi, prism_cem,
 // cem) as a Policy. It encodes an observation every B env steps, keeps the last
-// `history` embeddings (padded with the first one at an episode's start), plans
-// with LatentPlanner, and returns the first receding_horizon blocks of the plan
-// de-normalised with the action scaler.
+// `history` embeddings (planner.observed_history of them when set, e.g. 1 = only z_t;
+// the predictor's other slots are padded with the oldest kept, as at an episode's
+// start), plans with LatentPlanner, and returns the first receding_horizon blocks of
+// the plan de-normalised with the action scaler. With planner.shift_warm_start the
+// next call's default mean is the last plan's unexecuted tail, zero-padded.
 #pragma once
 
 #include <deque>
@@ -23,6 +25,10 @@ std::optional<ActionScaler> PlannerActionScaler(const WorldModel& model, const P
 // normalised space; with planner.clip_actions it then samples inside them.
 Status ApplyTaskActionBox(const Task& task, const ActionScaler& scaler, LatentPlanner* planner);
 
+// The reference's warm start across plan calls: the values of `last_plan` after its first
+// `executed` move to the front of *out, zeros after them (same size as last_plan).
+void ShiftPlan(const Eigen::VectorXf& last_plan, Eigen::Index executed, Eigen::VectorXf* out);
+
 class LatentPolicy final : public Policy {
  public:
   // The scaler comes from the prior file when there is one, else from the world-model file.
@@ -37,13 +43,19 @@ class LatentPolicy final : public Policy {
   Status Observe(const Image& observation) override;
   Status Act(const Task& task, int call_index, Eigen::MatrixXf* actions, ActStats* stats) override;
 
+  // The predictor's history input of the last Act (history * D values, oldest first) and that
+  // call's normalised plan (H*B*A values): for tests and probes.
+  const Eigen::VectorXf& last_history() const { return history_; }
+  const Eigen::VectorXf& last_plan() const { return plan_; }
+
  private:
   LatentPolicy(std::unique_ptr<LatentPlanner> planner, const WorldModel* model, ActionScaler scaler);
   std::unique_ptr<LatentPlanner> planner_;
   const WorldModel* model_;
   ActionScaler scaler_;
   EncoderWorkspace enc_ws_;
-  Eigen::VectorXf goal_, z_, history_, plan_;
+  Eigen::VectorXf goal_, z_, history_, plan_, shifted_;
+  bool has_last_plan_ = false;  // plan_ holds this episode's previous plan (for shift_warm_start)
   std::deque<Eigen::VectorXf> seen_;
   uint64_t episode_key_ = 0;
 };

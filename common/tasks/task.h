@@ -53,8 +53,17 @@ class Task {
   // Advances one env step (PushT: 10 physics substeps at 10 Hz; Cube: 25 at 20 Hz).
   virtual void Step(const float* action) = 0;
 
+  // One physics substep without control, as the reference runs after writing a state "to take
+  // effect" (the evaluation protocol's set_state_substep; common/contract/eval_protocol.h). PushT:
+  // the agent moves by its velocity for dt = 0.01 s (no PD update) and pushes the block if it
+  // touches it, so a state at rest is unchanged. Cube: nothing (the fact is the PushT env's).
+  virtual void SettleAfterSetState() {}
+
   // RGB observation of the current state, size x size, without any goal overlay.
   virtual Status Render(int size, Image* out) = 0;
+  // One line naming how Render draws (datasets record it in their "render_style" attribute, so a
+  // set can be told from the reference's frames; docs/protocols.md item 7).
+  virtual std::string render_style() const { return ""; }
 
   // The task's success test of the current state against a goal state.
   virtual bool IsSuccess(const TaskState& goal) const = 0;

@@ -241,5 +241,73 @@ TEST(Contract, MutatedPayloadsGiveErrorsNeverExceptions) {
   }
 }
 
+TEST(EvalProtocol, ModesSetTheSixSwitchesAndFieldsOverrideThem) {
+  EvalProtocol heldout;
+  EXPECT_EQ(heldout.Mode(), "heldout");
+  // The default protocol's JSON is unchanged by the switches, so stored payloads stay byte-identical.
+  EXPECT_EQ(heldout.ToJson(), json({{"goal_offset", 25}, {"budget", 50}}));
+
+  EvalProtocol ref;
+  ASSERT_TRUE(ref.ApplyJson({{"mode", "reference"}}).ok());
+  EXPECT_EQ(ref.Mode(), "reference");
+  EXPECT_EQ(ref.pairs, PairSource::kTrainSet);
+  EXPECT_TRUE(ref.stored_frames);
+  EXPECT_TRUE(ref.set_state_substep);
+  EXPECT_FALSE(ref.cem_std_floor);
+  EXPECT_EQ(ref.history, 1);
+  EXPECT_EQ(ref.warm_start, WarmStart::kShift);
+  EXPECT_EQ(ref.ToJson()["mode"], "reference");
+
+  // One switch alone is an ablation ("custom"); the preset applies before the other fields in any key order.
+  EvalProtocol one;
+  ASSERT_TRUE(one.ApplyJson({{"history", 1}}).ok());
+  EXPECT_EQ(one.Mode(), "custom");
+  EXPECT_EQ(one.ToJson()["history"], 1);
+  EXPECT_EQ(one.ToJson()["pairs"], "eval");
+  EvalProtocol mixed;
+  ASSERT_TRUE(mixed.ApplyJson({{"stored_frames", false}, {"mode", "reference"}, {"budget", 60}}).ok());
+  EXPECT_FALSE(mixed.stored_frames);
+  EXPECT_TRUE(mixed.set_state_substep);
+  EXPECT_EQ(mixed.budget, 60);
+  EXPECT_EQ(mixed.Mode(), "custom");
+
+  // Round trip through ToJson.
+  for (const EvalProtocol& p : {heldout, ref, one, mixed}) {
+    EvalProtocol back;
+    ASSERT_TRUE(back.ApplyJson(p.ToJson()).ok()) << p.ToJson().dump();
+    EXPECT_TRUE(back.SwitchesEqual(p));
+    EXPECT_EQ(back.ToJson(), p.ToJson());
+  }
+  // Jobs carry it.
+  JobSpec j = SampleJob();
+  j.protocol = ref;
+  auto parsed = JobSpec::FromJson(j.ToJson());
+  ASSERT_TRUE(parsed.ok()) << parsed.status().ToString();
+  EXPECT_EQ(parsed->protocol.Mode(), "reference");
+}
+
+TEST(EvalProtocol, ErrorsNameTheFieldAndChangeNothing) {
+  const std::vector<std::pair<json, std::string>> cases = {
+      {{{"mode", "paper"}}, "mode"},           {{{"mode", 1}}, "mode"},
+      {{{"pairs", "test"}}, "pairs"},          {{{"warm_start", true}}, "warm_start"},
+      {{{"stored_frames", 1}}, "stored_frames"}, {{{"cem_std_floor", "no"}}, "cem_std_floor"},
+      {{{"history", 17}}, "history"},          {{{"history", -1}}, "history"},
+      {{{"history", 1.5}}, "history"},         {{{"budget", 0}}, "budget"},
+      {{{"goal_offset", 10001}}, "goal_offset"}, {{{"set_state_substeps", true}}, "set_state_substeps"},
+  };
+  for (const auto& [j, field] : cases) {
+    EvalProtocol p;
+    std::string bad;
+    const Status st = p.ApplyJson(j, &bad);
+    EXPECT_FALSE(st.ok()) << j.dump();
+    EXPECT_EQ(bad, field) << j.dump() << ": " << st.message();
+    EXPECT_NE(st.message().find(field), std::string::npos) << st.message();
+    EXPECT_EQ(p.Mode(), "heldout");
+    EXPECT_EQ(p.budget, 50);
+  }
+  EvalProtocol p;
+  EXPECT_FALSE(p.ApplyJson(json::array()).ok());
+}
+
 }  // namespace
 }  // namespace prism::contract

@@ -44,6 +44,8 @@ class PointTask final : public Task {
   std::vector<float> ObservationState() const override { return {float(x_), float(y_)}; }
   std::vector<int> ObjectPositionColumns() const override { return {0, 1}; }
   std::unique_ptr<Task> Clone() const override { return std::make_unique<PointTask>(*this); }
+  void SettleAfterSetState() override { ++settles; }
+  int settles = 0;  // SettleAfterSetState calls (the protocol's set_state_substep)
 
  private:
   double x_ = 0.5, y_ = 0.5;

@@ -83,6 +83,20 @@ TEST(Mppi, KeepsSigmaWhileCemRefitsIt) {
   EXPECT_GE(cem.stddev.minCoeff(), c.sigma_floor);
 }
 
+TEST(Cem, WithoutTheStdFloorTheRefitStdFallsBelowIt) {
+  // The reference protocol's vanilla CEM (cem_std_floor = false) refits the elite std with no floor;
+  // on a convex quadratic the elites agree and the std collapses below 0.05. With the floor it cannot.
+  PlannerConfig c = SmallConfig(256, 30);
+  QuadraticCost cost(Target(), Eigen::VectorXf::Constant(8, 10.0f));
+  PlanResult floored, free;
+  CemPlanner(c).Plan(Default(8, 1.0f), 1, cost, &floored);
+  EXPECT_GE(floored.stddev.minCoeff(), c.sigma_floor);
+  c.cem_std_floor = false;
+  CemPlanner(c).Plan(Default(8, 1.0f), 1, cost, &free);
+  EXPECT_LT(free.stddev.maxCoeff(), c.sigma_floor) << free.stddev.transpose();
+  EXPECT_GT(free.stddev.minCoeff(), 0.0f);
+}
+
 TEST(Planners, CandidateZeroIsTheCurrentMean) {
   PlannerConfig c = SmallConfig(16, 3);
   QuadraticCost cost(Target(), Eigen::VectorXf::Ones(8));

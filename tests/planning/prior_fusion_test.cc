@@ -77,5 +77,26 @@ TEST(InitialDistribution, PriorModesNeedAMatchingPrior) {
   EXPECT_EQ(InitialDistribution(InitMode::kWarmStart, c, 2, &prior, &out).code(), StatusCode::kInvalidArgument);
 }
 
+TEST(InitialDistribution, ADefaultMeanIsMuPiInEveryMode) {
+  // The reference's warm start across plan calls sets mu_pi; none uses it as the mean, pog fuses it,
+  // warm_start replaces it with mu_p; sigma is the method's either way.
+  PlannerConfig c;
+  const int n = 4;
+  Eigen::VectorXf mu_pi(n);
+  mu_pi << 0.5f, -1.0f, 0.0f, 2.0f;
+  DiagonalGaussian prior{Eigen::VectorXf::Constant(n, 1.0f), Eigen::VectorXf::Constant(n, 1.0f)};
+  DiagonalGaussian out;
+  ASSERT_TRUE(InitialDistribution(InitMode::kNone, c, n, nullptr, &out, &mu_pi).ok());
+  EXPECT_EQ(out.mean, mu_pi);
+  EXPECT_EQ(out.stddev, Eigen::VectorXf::Constant(n, c.sigma_pi));
+  ASSERT_TRUE(InitialDistribution(InitMode::kPog, c, n, &prior, &out, &mu_pi).ok());
+  // Equal variances (sigma_pi = sigma_p = 1, s = 1): the fused mean is the average.
+  EXPECT_TRUE(out.mean.isApprox((mu_pi.array() + 1.0f).matrix() / 2.0f)) << out.mean.transpose();
+  ASSERT_TRUE(InitialDistribution(InitMode::kWarmStart, c, n, &prior, &out, &mu_pi).ok());
+  EXPECT_EQ(out.mean, prior.mean);
+  Eigen::VectorXf wrong(3);
+  EXPECT_FALSE(InitialDistribution(InitMode::kNone, c, n, nullptr, &out, &wrong).ok());
+}
+
 }  // namespace
 }  // namespace prism

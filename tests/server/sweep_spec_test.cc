@@ -40,6 +40,12 @@ TEST(SweepSpec, SchemaEnumsMatchTheCode) {
   for (const auto& [k, _] : defaults.items())
     if (k != "samples" && k != "prior_scale") code_planner.insert(k);
   EXPECT_EQ(schema_planner, code_planner);
+  // Every protocol field the contract writes (a non-default protocol writes them all).
+  std::set<std::string> schema_protocol, code_protocol;
+  for (const auto& [k, _] : schema["properties"]["protocol"]["properties"].items()) schema_protocol.insert(k);
+  const json reference = contract::EvalProtocol::Reference().ToJson();
+  for (const auto& [k, _] : reference.items()) code_protocol.insert(k);
+  EXPECT_EQ(schema_protocol, code_protocol);
 }
 
 TEST(SweepSpec, ExpandsAndSkipsMeaninglessAxes) {
@@ -110,6 +116,34 @@ TEST(SweepSpec, CollectsEveryProblemWithPointers) {
   for (const char* p : {"/name", "/grid/task/1", "/grid/method", "/grid/K/0", "/grid/K/2", "/grid/seed", "/grid/s",
                         "/episodes", "/planner", "/protocol/budget", "/extra"})
     EXPECT_TRUE(HasErrorAt(errors, p)) << p;
+}
+
+TEST(SweepSpec, ProtocolModesReachEveryJobAndBadSwitchesHavePointers) {
+  std::vector<FieldError> errors;
+  auto plan = Plan({{"name", "t"},
+                    {"grid", {{"task", "pusht"}, {"method", "cem"}}},
+                    {"protocol", {{"mode", "reference"}, {"history", 3}}}},
+                   &errors);
+  ASSERT_TRUE(plan.ok()) << plan.status().ToString();
+  for (const auto& j : plan->jobs) {
+    EXPECT_EQ(j.protocol.pairs, contract::PairSource::kTrainSet);
+    EXPECT_EQ(j.protocol.history, 3);  // the field overrides the preset
+    EXPECT_EQ(j.ToJson()["protocol"]["mode"], "custom");
+  }
+  // The default protocol's payload is what it was before the switches existed.
+  auto plain = Plan({{"name", "t"}, {"grid", {{"task", "pusht"}, {"method", "cem"}}}}, &errors);
+  ASSERT_TRUE(plain.ok());
+  EXPECT_EQ(plain->jobs[0].ToJson()["protocol"], json({{"goal_offset", 25}, {"budget", 50}}));
+  for (const auto& [protocol, pointer] : std::vector<std::pair<json, std::string>>{
+           {{{"mode", "paper"}}, "/protocol/mode"},
+           {{{"pairs", "test"}}, "/protocol/pairs"},
+           {{{"history", 99}}, "/protocol/history"},
+           {{{"substep", true}}, "/protocol/substep"},
+           {json::array(), "/protocol"}}) {
+    std::vector<FieldError> errs;
+    EXPECT_FALSE(Plan({{"name", "t"}, {"grid", {{"task", "pusht"}, {"method", "cem"}}}, {"protocol", protocol}}, &errs).ok());
+    EXPECT_TRUE(HasErrorAt(errs, pointer)) << protocol.dump();
+  }
 }
 
 TEST(SweepSpec, RejectsWrongShapes) {

@@ -15,6 +15,7 @@ void CemPlanner::Plan(const DiagonalGaussian& init, uint64_t key, CostFunction& 
   sum_sq_.resize(dim);
   sampler_.Reserve(static_cast<int>(dim), k);
   current_ = init;
+  const float floor = config_.cem_std_floor ? config_.sigma_floor : 0.0f;
   for (int it = 0; it < config_.iterations; ++it) {
     sampler_.Sample(current_, DeriveKey({key, static_cast<uint64_t>(it)}), &candidates_);
     cost.Evaluate(candidates_, costs_);
@@ -27,9 +28,9 @@ void CemPlanner::Plan(const DiagonalGaussian& init, uint64_t key, CostFunction& 
     if (order_.size() > 1) {
       sum_sq_.setZero();
       for (int i : order_) sum_sq_.array() += (candidates_.col(i) - current_.mean).array().square();
-      current_.stddev = (sum_sq_.array() / (n - 1)).sqrt().max(config_.sigma_floor).matrix();
+      current_.stddev = (sum_sq_.array() / (n - 1)).sqrt().max(floor).matrix();
     } else {
-      current_.stddev.setConstant(config_.sigma_floor);
+      current_.stddev.setConstant(floor);
     }
   }
   out->plan = current_.mean;

@@ -2,7 +2,8 @@
 //
 // Each of J iterations: sample K candidates around (mean, std) with candidate 0 =
 // mean; score them; take the top-k elites; refit
-//   mean <- elite mean,  std <- max(elite std (unbiased, n - 1), sigma_floor).
+//   mean <- elite mean,  std <- max(elite std (unbiased, n - 1), sigma_floor)
+// (with config.cem_std_floor false, as the reference solver: std <- elite std, no floor).
 // Unlike MPPI the std shrinks as the elites agree, which is what collapses a
 // biased prior at small K (the paper's planner ablation).
 #pragma once

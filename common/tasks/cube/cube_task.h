@@ -79,6 +79,9 @@ class CubeTask final : public Task {
   void Step(const float* action) override;
   // size in [1, 512]. Unavailable (with the GL error) where no GL context can be made.
   Status Render(int size, Image* out) override;
+  std::string render_style() const override {
+    return "prism-mujoco-v1: MuJoCo's OpenGL renderer of cube_scene.xml from its \"front\" camera, at the output size";
+  }
   bool IsSuccess(const TaskState& goal) const override;
   double Distance(const TaskState& goal) const override;
   std::vector<float> ObservationState() const override;

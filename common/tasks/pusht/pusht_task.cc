@@ -112,12 +112,28 @@ void PushTTask::Step(const float* action) {
   state_[kAgentX] = px[kSubsteps], state_[kAgentY] = py[kSubsteps];
   state_[kAgentVx] = vx[kSubsteps], state_[kAgentVy] = vy[kSubsteps];
 
+  MoveBlock(px, py, vx, vy, kSubsteps, max_move);
+}
+
+void PushTTask::SettleAfterSetState() {
+  // The reference's _set_state ends with one space.step(dt): the kinematic agent moves by its
+  // velocity (no PD update) and the block moves only if that pushes it.
+  double px[2] = {state_[kAgentX], 0}, py[2] = {state_[kAgentY], 0};
+  double vx[2] = {state_[kAgentVx], state_[kAgentVx]}, vy[2] = {state_[kAgentVy], state_[kAgentVy]};
+  px[1] = px[0] + vx[1] * kDt;
+  py[1] = py[0] + vy[1] * kDt;
+  state_[kAgentX] = px[1], state_[kAgentY] = py[1];
+  MoveBlock(px, py, vx, vy, 1, std::hypot(vx[1], vy[1]) * kDt);
+}
+
+void PushTTask::MoveBlock(const double* px, const double* py, const double* vx, const double* vy, int substeps,
+                          double max_move) {
   // Shortcut: if the agent's path never comes near the block and the block is
   // clear of the walls, nothing can push it and it stays exactly where it is.
   const BlockPose pose = block_pose();
   bool contact_possible = !ClearOfWalls(pose);
   const double clearance = kAgentRadius + max_move + 2.0;
-  for (int k = 0; k <= kSubsteps && !contact_possible; ++k)
+  for (int k = 0; k <= substeps && !contact_possible; ++k)
     contact_possible = DistanceToBlock(pose, px[k], py[k]) < clearance;
   if (!contact_possible) return;
 
@@ -125,7 +141,7 @@ void PushTTask::Step(const float* action) {
   if (!physics_) physics_.reset(new Physics);
   World* world = &physics_->world.emplace(pose, px[0], py[0], options_.friction);
   const b2Vec2 zero(0.0f, 0.0f);
-  for (int k = 0; k < kSubsteps; ++k) {
+  for (int k = 0; k < substeps; ++k) {
     if (k > 0) world->agent->SetTransform(b2Vec2(ToMetres(px[k]), ToMetres(py[k])), 0.0f);
     world->agent->SetLinearVelocity(b2Vec2(ToMetres(vx[k + 1]), ToMetres(vy[k + 1])));
     // Quasi-static block: the reference engine's damping 0 keeps none of a body's

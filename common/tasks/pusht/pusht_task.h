@@ -71,6 +71,11 @@ class PushTTask final : public Task {
   // Non-finite action components count as 0; the rest are used as given, or
   // clipped to [-1, 1] with PushTOptions::clip_actions.
   void Step(const float* action) override;
+  void SettleAfterSetState() override;
+  std::string render_style() const override {
+    return "prism-flat-v1: walls, T block (LightSlateGray) and agent disc (RoyalBlue) as flat anti-aliased fills drawn "
+           "directly at the output size, no goal T, no outlines";
+  }
   Status Render(int size, Image* out) override;
   bool IsSuccess(const TaskState& goal) const override;
   double Distance(const TaskState& goal) const override;
@@ -85,6 +90,10 @@ class PushTTask final : public Task {
   pusht::BlockPose block_pose() const { return {state_[pusht::kBlockX], state_[pusht::kBlockY], state_[pusht::kBlockAngle]}; }
 
  private:
+  // Moves the block along the agent's path px/py/vx/vy[0..substeps] (Box2D, one substep per
+  // entry), skipping the physics when the path never comes within reach of the block.
+  void MoveBlock(const double* px, const double* py, const double* vx, const double* vy, int substeps,
+                 double max_move);
   // Draws the scene (and optionally a goal outline) at size x size.
   Status Draw(int size, const pusht::BlockPose* goal, Image* out) const;
 

@@ -106,6 +106,31 @@ TEST(PushT, CloneIsAnIndependentCopy) {
   EXPECT_EQ(clone->GetState(), task.GetState());
 }
 
+TEST(PushT, SettleAfterSetStateIsOneSubstepAtTheAgentsVelocity) {
+  // The reference's _set_state runs one physics substep (dt = 0.01) after writing the state.
+  PushTTask task;
+  // At rest: nothing moves, bit for bit.
+  const TaskState rest = Make(100, 100, 300, 300, 0.3);
+  ASSERT_TRUE(task.SetState(rest).ok());
+  task.SettleAfterSetState();
+  EXPECT_EQ(task.GetState(), rest);
+  // Moving, away from the block: the agent moves by v * dt, its velocity kept (no PD update), the block still.
+  const TaskState moving = Make(100, 100, 300, 300, 0.3, 50, -20);
+  ASSERT_TRUE(task.SetState(moving).ok());
+  task.SettleAfterSetState();
+  const TaskState after = task.GetState();
+  EXPECT_DOUBLE_EQ(after[kAgentX], 100.5);
+  EXPECT_DOUBLE_EQ(after[kAgentY], 99.8);
+  EXPECT_EQ(after[kAgentVx], 50.0);
+  EXPECT_EQ(after[kAgentVy], -20.0);
+  for (int i : {kBlockX, kBlockY, kBlockAngle}) EXPECT_EQ(after[i], moving[i]) << i;
+  // Moving into the block from touching distance: the substep pushes it.
+  const TaskState pushing = Make(256, 256 - kAgentRadius - 0.2, 256, 256, 0.0, 0, 300);
+  ASSERT_TRUE(task.SetState(pushing).ok());
+  task.SettleAfterSetState();
+  EXPECT_GT(task.GetState()[kBlockY], 256.0);
+}
+
 TEST(PushT, PushedBlockMovesThenStaysStill) {
   PushTTask task;
   // Block upright at the centre, agent just above the bar's top edge (y = 256).
