@@ -32,7 +32,7 @@ struct ReproduceArgs {
   std::string server, token_file, only, sweeps_dir = "bench/sweeps", paper = "bench/paper-numbers.json",
                                         out = "docs/REPRODUCTION.md", db = "var/reproduce.db", models_dir = "models",
                                         data_dir = "data", from, protocol, beside;
-  int episodes = 0, workers = 0, eval_episodes = 200;
+  int episodes = 0, workers = 0, eval_episodes = 200, train_episodes = 0;
   double timeout_s = 0;
   bool no_bench = false, json = false, quiet = false, verbose = false, fresh = false;
   std::string command_line;
@@ -98,7 +98,7 @@ int RunReproduce(const ReproduceArgs& a) {
     std::string tag = std::string(" @") + PRISM_GIT_COMMIT + " code:" + code + " models pusht:" +
                       models["pusht"].get<std::string>() + " cube:" + models["cube"].get<std::string>() +
                       " eval:" + std::to_string(a.eval_episodes);
-    if (protocol.Mode() != "heldout") tag += " protocol:" + protocol.ToJson().dump();
+    if (protocol.Mode() != "heldout") tag += " protocol:" + protocol.Mode();  // the spec itself carries the switches
     if (a.fresh) tag += " " + ex::UtcNow();
     run["code"] = code;
     for (const auto& e : *experiments)
@@ -117,8 +117,8 @@ int RunReproduce(const ReproduceArgs& a) {
         r.variant = ex::PlannerVariant(s);
         runs.push_back(r);
       }
-    const ex::LocalClusterOptions lo =
-        ex::MakeLocalClusterOptions(a.db, a.workers, a.models_dir, a.data_dir, a.eval_episodes);
+    ex::LocalClusterOptions lo = ex::MakeLocalClusterOptions(a.db, a.workers, a.models_dir, a.data_dir, a.eval_episodes);
+    lo.assets.train_episodes = a.train_episodes;
     const std::string token = ReadTokenFile(a.token_file, "PRISM_SUBMIT_TOKEN");
     auto target = ex::OpenSweepTarget(a.server, token, lo);
     if (!target.ok()) return Fail(target.status().message());
@@ -216,6 +216,11 @@ void RegisterReproduce(CLI::App& app) {
   c->add_option("--eval-episodes", a->eval_episodes, "episodes of an evaluation set made here (seed 1000)")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
+  c->add_option("--train-episodes", a->train_episodes,
+                "episodes of a training set made here for the reference protocol's pairs (seed 0; 0: the shipped "
+                "models' sets, pusht 2000, cube 1000)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000000));
   c->add_option("--from", a->from, "rebuild the document from this outcomes.json instead of running");
   c->add_option("--protocol", a->protocol, std::string(kProtocolFlagHelp) +
                                                "; another protocol than heldout writes its plots and outcomes to "

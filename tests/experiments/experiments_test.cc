@@ -212,6 +212,28 @@ TEST(Report, ClaimVerdictsFollowTheMeasuredDifferences) {
   EXPECT_EQ(r.files.count("reproduction/success-vs-K-pusht.svg"), 1u);
 }
 
+TEST(Report, TheMainTableUnderBothProtocolsSitsBesideTheOwnOne) {
+  OutcomeTable heldout, reference;
+  Fill(heldout, "cube", "prism_mppi", 32, 0.62);
+  Fill(reference, "cube", "prism_mppi", 32, 0.86);
+  Fill(reference, "pusht", "mppi", 64, 0.30);  // a cell only the other protocol ran
+  ReportInputs in;
+  in.outcomes = &heldout;
+  in.paper = {{"success", {{"cube", {{"prism_mppi", {{"32", {79, 2}}}}}}}}};
+  const Report plain = BuildReproductionReport(in);
+  EXPECT_EQ(plain.markdown.find("under both protocols"), std::string::npos);
+  EXPECT_NE(plain.markdown.find("| evaluation protocol (docs/protocols.md) | heldout |"), std::string::npos);
+  in.other_protocol = &reference;
+  in.other_protocol_name = "reference";
+  const Report both = BuildReproductionReport(in);
+  EXPECT_NE(both.markdown.find("### The main table under both protocols"), std::string::npos);
+  EXPECT_NE(both.markdown.find("| task | method | K | heldout | reference | paper |"), std::string::npos);
+  EXPECT_NE(both.markdown.find("| Cube | PRISM-MPPI | 32 | 62 ± 0 | 86 ± 0 | 79 ± 2 |"), std::string::npos) << both.markdown;
+  EXPECT_NE(both.markdown.find("| PushT | Vanilla MPPI | 64 | - | 30 ± 0 |"), std::string::npos) << both.markdown;
+  // The claims are this document's protocol's.
+  EXPECT_EQ(both.claims.dump(), plain.claims.dump());
+}
+
 TEST(Report, AsymptoteClaimUsesTheWithinRule) {
   OutcomeTable t;
   for (const std::string task : {"pusht", "cube"}) {

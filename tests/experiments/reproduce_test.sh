@@ -41,6 +41,25 @@ mkdir -p "$tmp/doc2"
   --from "$tmp/doc/reproduction/outcomes.json" --out "$tmp/doc2/REPRODUCTION.md" --quiet
 cmp "$tmp/doc/REPRODUCTION.md" "$tmp/doc2/REPRODUCTION.md"
 
+# The reference protocol (pairs from a training set made here): its own files, its name in the header and the
+# sweeps; then the heldout document with the reference main table beside it.
+"$prism" reproduce "${args[@]}" --protocol reference --train-episodes 12 --out "$tmp/doc/REPRODUCTION-ref.md" --json > "$tmp/ref.json"
+[ -s "$tmp/doc/reproduction-reference/outcomes.json" ] || { ls -R "$tmp/doc"; exit 1; }
+[ -s "$tmp/data/pusht-train.h5" ] || { echo "no training set made"; exit 1; }
+grep -q "| evaluation protocol (docs/protocols.md) | reference |" "$tmp/doc/REPRODUCTION-ref.md"
+python3 - "$tmp/ref.json" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))["run"]
+assert r["protocol"]["mode"] == "reference", r.get("protocol")
+assert all("protocol:" in s["name"] for s in r["sweeps"]), [s["name"] for s in r["sweeps"]]
+PY
+"$prism" reproduce --sweeps "$tmp/sweeps" --paper "$src/bench/paper-numbers.json" --models-dir "$src/models" \
+  --from "$tmp/doc/reproduction/outcomes.json" --beside "$tmp/doc/reproduction-reference/outcomes.json" \
+  --out "$tmp/doc2/REPRODUCTION.md" --quiet
+grep -q "### The main table under both protocols" "$tmp/doc2/REPRODUCTION.md"
+if "$prism" reproduce "${args[@]}" --protocol paper --out "$tmp/x.md" 2> "$tmp/err"; then echo "bad protocol accepted"; exit 1; fi
+grep -q -- "--protocol must be heldout, reference" "$tmp/err" || { cat "$tmp/err"; exit 1; }
+
 # Bad input names the problem.
 if "$prism" reproduce "${args[@]}" --only nope --out "$tmp/x.md" 2> "$tmp/err"; then echo "unknown experiment accepted"; exit 1; fi
 grep -q "no experiment named 'nope'" "$tmp/err" || { cat "$tmp/err"; exit 1; }
