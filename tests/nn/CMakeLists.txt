@@ -1,6 +1,7 @@
 # The Eigen inference engine: layers against naive loops, safetensors, the world model and prior head.
 add_executable(prism_nn_tests
   layers_test.cc
+  layers_1d_test.cc
   safetensors_test.cc
   models_test.cc
 )
