@@ -1,5 +1,5 @@
-// The --method, --planner and --protocol flags that prism eval, prism probe, prism reproduce and
-// prism bench plan share.
+// The --method and --planner flags that prism eval, prism probe and prism bench plan share, and the
+// --protocol flag of prism eval and prism reproduce.
 #pragma once
 
 #include <string>

@@ -55,9 +55,9 @@ int RunReproduce(const ReproduceArgs& a) {
   // win over the mode's preset, as in a sweep; a JSON flag's fields win over the file's).
   contract::EvalProtocol protocol;
   if (Status st = ApplyProtocolFlag(a.protocol, &protocol); !st.ok()) return Fail(st.message());
-  json protocol_flag = json::object();
-  if (a.protocol == "heldout" || a.protocol == "reference") protocol_flag = {{"mode", a.protocol}};
-  else if (!a.protocol.empty()) protocol_flag = json::parse(a.protocol);
+  json protocol_flag = json::object();  // empty: the sweep files run as they are (plain heldout changes nothing)
+  if (a.protocol == "reference") protocol_flag = {{"mode", a.protocol}};
+  else if (!a.protocol.empty() && a.protocol != "heldout") protocol_flag = json::parse(a.protocol);
   std::unique_ptr<prism::OutcomeTable> beside;
   if (!a.beside.empty()) {
     auto j = ReadJsonFile(a.beside);
@@ -68,9 +68,6 @@ int RunReproduce(const ReproduceArgs& a) {
   }
 
   const std::string out_dir = std::filesystem::path(a.out).parent_path().string();
-  // The default protocol's files keep their place; another protocol's go to reproduction-<mode>/.
-  const std::string plots_rel = protocol.Mode() == "heldout" ? "reproduction" : "reproduction-" + protocol.Mode();
-  const std::string data_dir = (out_dir.empty() ? std::string(".") : out_dir) + "/" + plots_rel;
 
   json run = {{"commit", PRISM_GIT_COMMIT}, {"date", ex::UtcNow()}, {"machine", ex::MachineDescription()},
               {"command", a.command_line}, {"experiments", json::array()}, {"episodes", a.episodes > 0 ? json(a.episodes) : json(50)}};
@@ -90,6 +87,15 @@ int RunReproduce(const ReproduceArgs& a) {
     const auto from_dir = std::filesystem::path(a.from).parent_path();
     auto saved = ReadJsonFile((from_dir.empty() ? std::string(".") : from_dir.string()) + "/run.json");
     if (saved.ok()) run = *saved;  // keep the provenance of the run that produced the outcomes
+    // The outcomes' protocol is the saved run's; a --protocol that says otherwise is a mistake.
+    contract::EvalProtocol saved_protocol;
+    if (run.contains("protocol")) {
+      if (Status st = saved_protocol.ApplyJson(run["protocol"]); !st.ok()) return Fail("--from run.json: " + st.message());
+    }
+    if (!a.protocol.empty() && (saved_protocol.Mode() != protocol.Mode() || !saved_protocol.SwitchesEqual(protocol)))
+      return Fail("--protocol " + a.protocol + " contradicts the saved run's protocol (" + saved_protocol.Mode() +
+                  "); leave --protocol out with --from");
+    protocol = saved_protocol;
   } else {
     std::vector<ex::SweepRun> runs;
     // Stored sweeps are reused only for the same code (this binary's digest), models and evaluation set;
@@ -99,6 +105,8 @@ int RunReproduce(const ReproduceArgs& a) {
                       models["pusht"].get<std::string>() + " cube:" + models["cube"].get<std::string>() +
                       " eval:" + std::to_string(a.eval_episodes);
     if (protocol.Mode() != "heldout") tag += " protocol:" + protocol.Mode();  // the spec itself carries the switches
+    if (protocol.pairs == contract::PairSource::kTrainSet)
+      tag += " train:" + (a.train_episodes > 0 ? std::to_string(a.train_episodes) : std::string("default"));
     if (a.fresh) tag += " " + ex::UtcNow();
     run["code"] = code;
     for (const auto& e : *experiments)
@@ -158,6 +166,9 @@ int RunReproduce(const ReproduceArgs& a) {
     run["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 
+  // The default protocol's files keep their place; another protocol's go to reproduction-<mode>/.
+  const std::string plots_rel = protocol.Mode() == "heldout" ? "reproduction" : "reproduction-" + protocol.Mode();
+  const std::string data_dir = (out_dir.empty() ? std::string(".") : out_dir) + "/" + plots_rel;
   ex::ReportInputs in;
   in.outcomes = &outcomes;
   in.paper = *paper;

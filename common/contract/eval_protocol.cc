@@ -101,11 +101,11 @@ Status EvalProtocol::ApplyJson(const nlohmann::json& j, std::string* bad_field) 
     if (!j.contains(f.name)) continue;
     FieldReader r(j, "protocol");
     const std::optional<int64_t> v = r.OptionalInt(f.name, f.lo, f.hi);
-    if (!r.status().ok() || !v) {
+    if (!r.status().ok()) {
       if (bad_field) *bad_field = f.name;
-      return r.status().ok() ? fail(f.name, "must be an integer") : r.status();
+      return r.status();
     }
-    *f.dst = static_cast<int>(*v);
+    if (v) *f.dst = static_cast<int>(*v);  // null: absent, as before the switches existed
   }
   *this = p;
   return Status::Ok();

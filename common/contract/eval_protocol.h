@@ -25,6 +25,8 @@
 // first, the other fields then override it ("custom" applies none). ToJson() writes goal_offset and budget only while
 // every switch is at its heldout value (so payloads of the default protocol are unchanged), else
 // every field, with "mode" = "heldout", "reference" or "custom" (derived from the switches).
+// The oracles (oracle_mppi, oracle_cem) plan on the simulator: history and warm_start do not
+// reach them, the others do.
 #pragma once
 
 #include <optional>
@@ -47,7 +49,8 @@ struct EvalProtocol {
   bool stored_frames = false;
   bool set_state_substep = false;
   bool cem_std_floor = true;
-  int history = 0;  // real embeddings fed at plan time, in [0, 16]; 0 = all the world model takes
+  // Real embeddings fed at plan time, in [0, 16]; 0 = all the world model takes (so does a value above it).
+  int history = 0;
   WarmStart warm_start = WarmStart::kReset;
 
   static EvalProtocol Heldout() { return {}; }

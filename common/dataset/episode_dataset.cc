@@ -11,6 +11,15 @@
 static_assert(std::is_same_v<hid_t, int64_t>, "HDF5 >= 1.10 uses 64-bit hid_t");
 
 namespace prism {
+
+std::recursive_mutex& Hdf5Mutex() {
+  static std::recursive_mutex mu;
+  return mu;
+}
+
+}  // namespace prism
+
+namespace prism {
 namespace {
 
 // HDF5 prints its own error stack by default; we report through Status instead.
@@ -168,6 +177,7 @@ Status ReadMatrix(hid_t file, const std::string& path, const char* name, hid_t t
 
 StatusOr<std::unique_ptr<EpisodeWriter>> EpisodeWriter::Create(const std::string& path, int image_size,
                                                                int action_dim, int state_dim, int sim_state_dim) {
+  std::lock_guard hdf5_lock(Hdf5Mutex());
   SilenceHdf5();
   std::unique_ptr<EpisodeWriter> w(new EpisodeWriter());
   w->path_ = path;
@@ -192,6 +202,7 @@ StatusOr<std::unique_ptr<EpisodeWriter>> EpisodeWriter::Create(const std::string
 }
 
 EpisodeWriter::~EpisodeWriter() {
+  std::lock_guard hdf5_lock(Hdf5Mutex());
   for (int64_t d : {d_pixels_, d_action_, d_state_, d_sim_})
     if (d >= 0) H5Dclose(d);
   if (file_ >= 0) H5Fclose(file_);
@@ -202,6 +213,7 @@ EpisodeWriter::~EpisodeWriter() {
 }
 
 Status EpisodeWriter::Append(const Episode& e) {
+  std::lock_guard hdf5_lock(Hdf5Mutex());
   if (finished_) return FailedPrecondition("EpisodeWriter: Append after Finish");
   const int64_t n = e.frames;
   const size_t px = static_cast<size_t>(image_size_) * image_size_ * 3;
@@ -224,6 +236,7 @@ Status EpisodeWriter::Append(const Episode& e) {
 }
 
 Status EpisodeWriter::Finish(const nlohmann::json& attributes) {
+  std::lock_guard hdf5_lock(Hdf5Mutex());
   if (finished_) return FailedPrecondition("EpisodeWriter: Finish called twice");
   PRISM_RETURN_IF_ERROR(WriteVector(file_, "ep_offset", H5T_NATIVE_INT64, ep_offset_.size(), ep_offset_.data()));
   PRISM_RETURN_IF_ERROR(WriteVector(file_, "ep_len", H5T_NATIVE_INT64, ep_len_.size(), ep_len_.data()));
@@ -249,6 +262,7 @@ Status EpisodeWriter::Finish(const nlohmann::json& attributes) {
 }
 
 StatusOr<std::unique_ptr<EpisodeDataset>> EpisodeDataset::Open(const std::string& path) {
+  std::lock_guard hdf5_lock(Hdf5Mutex());
   SilenceHdf5();
   if (!std::filesystem::exists(path)) return NotFound("dataset '" + path + "' does not exist (run prism collect)");
   std::unique_ptr<EpisodeDataset> ds(new EpisodeDataset());
@@ -295,6 +309,7 @@ StatusOr<std::unique_ptr<EpisodeDataset>> EpisodeDataset::Open(const std::string
 }
 
 EpisodeDataset::~EpisodeDataset() {
+  std::lock_guard hdf5_lock(Hdf5Mutex());
   if (d_pixels_ >= 0) H5Dclose(d_pixels_);
   if (file_ >= 0) H5Fclose(file_);
 }
@@ -308,10 +323,7 @@ Status EpisodeDataset::ReadPixels(int64_t row, int64_t count, uint8_t* out) cons
   if (row < 0 || count < 0 || row + count > frames_)
     return OutOfRange("pixels rows [" + std::to_string(row) + ", " + std::to_string(row + count) + ") outside " +
                       std::to_string(frames_) + " frames");
-  // The Debian libhdf5 is not built thread-safe: one read at a time in this process (episode
-  // threads read stored frames under protocol.stored_frames).
-  static std::mutex hdf5_mu;
-  std::lock_guard lock(hdf5_mu);
+  std::lock_guard lock(Hdf5Mutex());
   const hsize_t p = static_cast<hsize_t>(image_size_);
   hsize_t start[4] = {static_cast<hsize_t>(row), 0, 0, 0}, cnt[4] = {static_cast<hsize_t>(count), p, p, 3};
   hid_t fspace = H5Dget_space(d_pixels_);

@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,11 @@
 #include "common/util/status.h"
 
 namespace prism {
+
+// The Debian libhdf5 is not built thread-safe, and one process may hold several datasets (the embedded
+// cluster of prism reproduce runs several workers, which open, generate and read sets concurrently): every
+// EpisodeWriter / EpisodeDataset call into libhdf5 holds this process-wide lock.
+std::recursive_mutex& Hdf5Mutex();
 
 // One episode in memory, as the collector builds it.
 struct Episode {

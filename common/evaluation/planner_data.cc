@@ -73,6 +73,7 @@ StatusOr<PlannerDataSummary> CollectPlannerData(const PlannerDataOptions& po, co
                           {"expert_success_rate", s.success_rate},
                           {"action_dim", tasks[0]->action_dim()},
                           {"task_options", task_options},
+                          {"render_style", tasks[0]->render_style()},
                           {"git_commit", PRISM_GIT_COMMIT}};
   PRISM_RETURN_IF_ERROR(writer->Finish(attrs));
   bar.Finish("planner success " + std::to_string(successes) + "/" + std::to_string(o.episodes));

@@ -251,6 +251,11 @@ TEST(ProtocolSwitches, ShiftWarmStartFusesThePreviousTailWithTheNextPrior) {
     if (shift) ShiftPlan(first, 2 * 5 * 2, &mu_pi);
     ASSERT_TRUE(InitialDistribution(InitMode::kPog, c, static_cast<int>(first.size()), &prior, &want, &mu_pi).ok());
     EXPECT_TRUE(second.isApprox(want.mean, 1e-5f)) << "shift " << shift;
+    // A new episode forgets the last plan: its first call is the first call of a fresh policy.
+    ASSERT_TRUE((*policy)->Begin(EpisodeGoal{{}, Noise(99)}, 1).ok());
+    ASSERT_TRUE((*policy)->Observe(Noise(1)).ok());
+    ASSERT_TRUE((*policy)->Act(task, 0, &actions, nullptr).ok());
+    EXPECT_EQ((*policy)->last_plan(), first) << "shift " << shift;
   }
 }
 

@@ -117,7 +117,9 @@ void PushTTask::Step(const float* action) {
 
 void PushTTask::SettleAfterSetState() {
   // The reference's _set_state ends with one space.step(dt): the kinematic agent moves by its
-  // velocity (no PD update) and the block moves only if that pushes it.
+  // velocity (no PD update) and the block moves only if that pushes it. An agent at rest moves nothing
+  // (and the state stays bit for bit, which a Box2D pass near the block would not guarantee).
+  if (state_[kAgentVx] == 0.0 && state_[kAgentVy] == 0.0) return;
   double px[2] = {state_[kAgentX], 0}, py[2] = {state_[kAgentY], 0};
   double vx[2] = {state_[kAgentVx], state_[kAgentVx]}, vy[2] = {state_[kAgentVy], state_[kAgentVy]};
   px[1] = px[0] + vx[1] * kDt;

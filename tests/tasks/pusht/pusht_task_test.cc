@@ -124,6 +124,11 @@ TEST(PushT, SettleAfterSetStateIsOneSubstepAtTheAgentsVelocity) {
   EXPECT_EQ(after[kAgentVx], 50.0);
   EXPECT_EQ(after[kAgentVy], -20.0);
   for (int i : {kBlockX, kBlockY, kBlockAngle}) EXPECT_EQ(after[i], moving[i]) << i;
+  // At rest touching the block: still nothing moves, bit for bit.
+  const TaskState touching = Make(256, 256 - kAgentRadius - 0.2, 256, 256, 0.0);
+  ASSERT_TRUE(task.SetState(touching).ok());
+  task.SettleAfterSetState();
+  EXPECT_EQ(task.GetState(), touching);
   // Moving into the block from touching distance: the substep pushes it.
   const TaskState pushing = Make(256, 256 - kAgentRadius - 0.2, 256, 256, 0.0, 0, 300);
   ASSERT_TRUE(task.SetState(pushing).ok());
