@@ -26,7 +26,7 @@ add_library(prism_planning STATIC
 target_link_libraries(prism_planning PUBLIC prism_util)
 
 # The Eigen inference engine: layers, safetensors, the world model, the prior head, model sets.
-add_library(prism_nn STATIC nn/safetensors.cc nn/layers.cc nn/layers_1d.cc nn/conditional_unet1d.cc nn/model_io.cc nn/world_model.cc nn/prior_head.cc nn/model_bundle.cc)
+add_library(prism_nn STATIC nn/safetensors.cc nn/layers.cc nn/layers_1d.cc nn/conditional_unet1d.cc nn/ddim_sampler.cc nn/model_io.cc nn/world_model.cc nn/prior_head.cc nn/model_bundle.cc)
 target_link_libraries(prism_nn PUBLIC prism_planning prism_contract)
 
 # Planning in a world model's latent space: the world-model cost and LatentPlanner (one plan call of any method).

@@ -3,6 +3,7 @@ add_executable(prism_nn_tests
   layers_test.cc
   layers_1d_test.cc
   conditional_unet1d_test.cc
+  ddim_sampler_test.cc
   safetensors_test.cc
   models_test.cc
 )
