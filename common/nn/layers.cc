@@ -7,20 +7,21 @@
 
 namespace prism {
 
-namespace {
-ParamRef Ref(const std::string& name, std::vector<int64_t> shape, float* data) {
+ParamRef MakeParamRef(const std::string& name, std::vector<int64_t> shape, float* data) {
   int64_t size = 1;
   for (int64_t d : shape) size *= d;
   return ParamRef{name, std::move(shape), data, size};
 }
+
+namespace {
 bool EndsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 }  // namespace
 
 void Linear::Params(const std::string& prefix, std::vector<ParamRef>* out) {
-  out->push_back(Ref(prefix + ".weight", {weight.rows(), weight.cols()}, weight.data()));
-  out->push_back(Ref(prefix + ".bias", {bias.size()}, bias.data()));
+  out->push_back(MakeParamRef(prefix + ".weight", {weight.rows(), weight.cols()}, weight.data()));
+  out->push_back(MakeParamRef(prefix + ".bias", {bias.size()}, bias.data()));
 }
 
 namespace {
@@ -127,8 +128,8 @@ void BiasLayerNormGeluInPlace(const Eigen::VectorXf& bias, const LayerNorm& norm
 }
 
 void LayerNorm::Params(const std::string& prefix, std::vector<ParamRef>* out) {
-  out->push_back(Ref(prefix + ".weight", {weight.size()}, weight.data()));
-  out->push_back(Ref(prefix + ".bias", {bias.size()}, bias.data()));
+  out->push_back(MakeParamRef(prefix + ".weight", {weight.size()}, weight.data()));
+  out->push_back(MakeParamRef(prefix + ".bias", {bias.size()}, bias.data()));
 }
 
 void BatchNorm::ForwardInPlace(Eigen::Ref<Eigen::MatrixXf> x) const {
@@ -139,10 +140,10 @@ void BatchNorm::ForwardInPlace(Eigen::Ref<Eigen::MatrixXf> x) const {
 }
 
 void BatchNorm::Params(const std::string& prefix, std::vector<ParamRef>* out) {
-  out->push_back(Ref(prefix + ".weight", {weight.size()}, weight.data()));
-  out->push_back(Ref(prefix + ".bias", {bias.size()}, bias.data()));
-  out->push_back(Ref(prefix + ".running_mean", {running_mean.size()}, running_mean.data()));
-  out->push_back(Ref(prefix + ".running_var", {running_var.size()}, running_var.data()));
+  out->push_back(MakeParamRef(prefix + ".weight", {weight.size()}, weight.data()));
+  out->push_back(MakeParamRef(prefix + ".bias", {bias.size()}, bias.data()));
+  out->push_back(MakeParamRef(prefix + ".running_mean", {running_mean.size()}, running_mean.data()));
+  out->push_back(MakeParamRef(prefix + ".running_var", {running_var.size()}, running_var.data()));
 }
 
 Conv2d::Conv2d(int in, int out, int k, int s, int p)
@@ -177,8 +178,8 @@ void Conv2d::Forward(const Eigen::Ref<const Eigen::MatrixXf>& x, int height, int
 }
 
 void Conv2d::Params(const std::string& prefix, std::vector<ParamRef>* out) {
-  out->push_back(Ref(prefix + ".weight", {out_channels, in_channels, kernel, kernel}, weight.data()));
-  out->push_back(Ref(prefix + ".bias", {bias.size()}, bias.data()));
+  out->push_back(MakeParamRef(prefix + ".weight", {out_channels, in_channels, kernel, kernel}, weight.data()));
+  out->push_back(MakeParamRef(prefix + ".bias", {bias.size()}, bias.data()));
 }
 
 void RandomInitParams(const std::vector<ParamRef>& params, uint64_t seed) {

@@ -44,6 +44,9 @@ struct Linear {
   int64_t flops_per_sample() const { return 2ll * in() * out(); }
 };
 
+// A ParamRef over `data` with `shape` (size = the product of the dims): what every layer's Params() returns.
+ParamRef MakeParamRef(const std::string& name, std::vector<int64_t> shape, float* data);
+
 // Element-wise activations, in place. GELU is the exact erf form (PyTorch's default).
 void GeluInPlace(Eigen::Ref<Eigen::MatrixXf> x);
 void SiluInPlace(Eigen::Ref<Eigen::MatrixXf> x);

@@ -3,16 +3,6 @@
 #include <cmath>
 
 namespace prism {
-namespace {
-
-ParamRef Ref(const std::string& name, std::vector<int64_t> shape, float* data) {
-  int64_t size = 1;
-  for (int64_t d : shape) size *= d;
-  return ParamRef{name, std::move(shape), data, size};
-}
-
-}  // namespace
-
 Conv1d::Conv1d(int in, int out, int k, int s, int p)
     : weight(RowMatrixXf::Zero(out, static_cast<Eigen::Index>(in) * k)), bias(Eigen::VectorXf::Zero(out)),
       in_channels(in), out_channels(out), kernel(k), stride(s), padding(p) {}
@@ -35,8 +25,8 @@ void Conv1d::Forward(const Eigen::Ref<const Eigen::MatrixXf>& x, Eigen::MatrixXf
 }
 
 void Conv1d::Params(const std::string& prefix, std::vector<ParamRef>* out) {
-  out->push_back(Ref(prefix + ".weight", {out_channels, in_channels, kernel}, weight.data()));
-  out->push_back(Ref(prefix + ".bias", {bias.size()}, bias.data()));
+  out->push_back(MakeParamRef(prefix + ".weight", {out_channels, in_channels, kernel}, weight.data()));
+  out->push_back(MakeParamRef(prefix + ".bias", {bias.size()}, bias.data()));
 }
 
 ConvTranspose1d::ConvTranspose1d(int in, int out, int k, int s, int p)
@@ -61,8 +51,8 @@ void ConvTranspose1d::Forward(const Eigen::Ref<const Eigen::MatrixXf>& x, Eigen:
 }
 
 void ConvTranspose1d::Params(const std::string& prefix, std::vector<ParamRef>* out) {
-  out->push_back(Ref(prefix + ".weight", {in_channels, out_channels, kernel}, weight.data()));
-  out->push_back(Ref(prefix + ".bias", {bias.size()}, bias.data()));
+  out->push_back(MakeParamRef(prefix + ".weight", {in_channels, out_channels, kernel}, weight.data()));
+  out->push_back(MakeParamRef(prefix + ".bias", {bias.size()}, bias.data()));
 }
 
 void GroupNorm::ForwardInPlace(Eigen::Ref<Eigen::MatrixXf> x) const {
@@ -80,8 +70,8 @@ void GroupNorm::ForwardInPlace(Eigen::Ref<Eigen::MatrixXf> x) const {
 }
 
 void GroupNorm::Params(const std::string& prefix, std::vector<ParamRef>* out) {
-  out->push_back(Ref(prefix + ".weight", {weight.size()}, weight.data()));
-  out->push_back(Ref(prefix + ".bias", {bias.size()}, bias.data()));
+  out->push_back(MakeParamRef(prefix + ".weight", {weight.size()}, weight.data()));
+  out->push_back(MakeParamRef(prefix + ".bias", {bias.size()}, bias.data()));
 }
 
 void MishInPlace(Eigen::Ref<Eigen::MatrixXf> x) {
