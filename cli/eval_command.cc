@@ -3,6 +3,7 @@
 
 #include "cli/commands.h"
 #include "cli/planner_flags.h"
+#include "common/dataset/collect.h"
 #include "common/evaluation/evaluation.h"
 
 namespace prism::cli {
@@ -41,16 +42,15 @@ int RunEval(const EvalArgs& a) {
   const std::string data_path = a.data.empty() ? "data/" + PairSetFile(a.task, o.protocol) : a.data;
   auto data = EpisodeDataset::Open(data_path);
   if (!data.ok())
-    return Fail(data.status().message() +
-                    (train_pairs ? "\n  the protocol draws pairs from the models' training set (see the model card's "
-                                   "'Data' section for the command that makes it), or pass --data"
-                                 : "\n  make one with: prism collect --task " + a.task +
-                                       " --episodes 200 --seed 1000 --out " + data_path),
+    return Fail(data.status().message() + "\n  " +
+                    (train_pairs ? "the protocol draws pairs from the shipped models' training set; " : "") +
+                    "make it with: " + ShippedDataSets(a.task).CollectCommand(a.task, train_pairs, data_path) +
+                    " (or pass --data)",
                 1);
   ModelBundle models;
   if (!MethodIsOracle(o.method)) {
     const std::string dir = a.models.empty() ? "models/" + a.task : a.models;
-    auto b = ModelBundle::Load(dir, MethodUsesPrior(o.method));
+    auto b = ModelBundle::LoadFor(dir, o.method);
     if (!b.ok()) return Fail(b.status().ToString(), 1);
     models = *b;
   }

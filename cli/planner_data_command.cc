@@ -50,7 +50,7 @@ int RunPlannerData(const PlannerDataArgs& a) {
   std::string dir;
   if (!MethodIsOracle(o.method)) {
     dir = a.models.empty() ? "models/" + a.task : a.models;
-    auto b = ModelBundle::Load(dir, MethodUsesPrior(o.method));
+    auto b = ModelBundle::LoadFor(dir, o.method);
     if (!b.ok()) return Fail(b.status().ToString(), 1);
     models = *b;
     po.models_digest = experiments::ModelDigest(dir);

@@ -35,7 +35,7 @@ int RunProbe(const ProbeArgs& a) {
   auto data = EpisodeDataset::Open(data_path);
   if (!data.ok()) return Fail(data.status().message(), 1);
   const std::string dir = a.models.empty() ? "models/" + a.task : a.models;
-  auto models = ModelBundle::Load(dir, MethodUsesPrior(o.method));
+  auto models = ModelBundle::LoadFor(dir, o.method);
   if (!models.ok()) return Fail(models.status().ToString(), 1);
   auto r = ProbeWorldModel(o, **data, *models);
   if (!r.ok()) return Fail(r.status().ToString(), 1);

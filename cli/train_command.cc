@@ -1,8 +1,9 @@
-// prism train-wm / train-predictor / train-prior / recalibrate-wm (see train/world_model_trainer.h,
-// train/predictor_trainer.h, train/prior_trainer.h).
+// prism train-wm / train-predictor / train-prior / train-dp / recalibrate-wm (see train/world_model_trainer.h,
+// train/predictor_trainer.h, train/prior_trainer.h, train/dp_trainer.h).
 #include <iostream>
 
 #include "cli/commands.h"
+#include "train/dp_trainer.h"
 #include "train/predictor_trainer.h"
 #include "train/prior_trainer.h"
 #include "train/world_model_trainer.h"
@@ -71,6 +72,37 @@ int RunTrainPredictor(TrainPredictorArgs a) {
                 a.o.out.c_str(), static_cast<long long>((*r)["windows_seen"].get<int64_t>()),
                 (*r)["windows_per_second"].get<double>(), (*r)["best_step"].get<long>(),
                 b.is_object() ? b["val_pred"].get<double>() : NAN, b.is_object() ? b["val_rollout"].get<double>() : NAN,
+                (*r)["stopped_by_time_limit"].get<bool>() ? " (stopped by --max-minutes; --resume continues)" : "");
+  }
+  return 0;
+}
+
+struct TrainDpArgs {
+  train::DpTrainOptions o;
+  std::string config_json;
+  bool json = false, quiet = false;
+};
+
+int RunTrainDp(TrainDpArgs a) {
+  nlohmann::json cj = a.o.config.ToJson();
+  if (!a.config_json.empty()) {
+    nlohmann::json over = nlohmann::json::parse(a.config_json, nullptr, false);
+    if (over.is_discarded() || !over.is_object()) { std::cerr << "prism train-dp: --config must be a JSON object\n"; return 2; }
+    cj.merge_patch(over);
+  }
+  auto config = DiffusionPolicyConfig::FromJson(cj);
+  if (!config.ok()) { std::cerr << "prism train-dp: --config: " << config.status().message() << "\n"; return 2; }
+  a.o.config = *config;
+  a.o.progress = !a.quiet;
+  auto r = train::TrainDiffusionPolicy(a.o);
+  if (!r.ok()) { std::cerr << "prism train-dp: " << r.status().ToString() << "\n"; return 1; }
+  if (a.json) {
+    std::cout << r->dump(2) << "\n";
+  } else {
+    const nlohmann::json& b = (*r)["best_val"];
+    std::printf("diffusion policy -> %s: %ld steps (%.0f samples/s), best at step %ld: val denoise %.5f, action MSE %.5f%s\n",
+                a.o.out.c_str(), (*r)["steps"].get<long>(), (*r)["samples_per_second"].get<double>(), (*r)["best_step"].get<long>(),
+                b.is_object() ? b["val_denoise"].get<double>() : NAN, b.is_object() ? b["val_action_mse"].get<double>() : NAN,
                 (*r)["stopped_by_time_limit"].get<bool>() ? " (stopped by --max-minutes; --resume continues)" : "");
   }
   return 0;
@@ -176,6 +208,31 @@ void RegisterTrain(CLI::App& app) {
   pr->add_flag("--json", p->json, "print a JSON summary");
   pr->add_flag("--quiet", p->quiet, "no progress output");
   pr->callback([p] { SetExitCode(RunTrainPrior(*p)); });
+
+  auto dp = std::make_shared<TrainDpArgs>();
+  CLI::App* td = app.add_subcommand(
+      "train-dp", "Train the goal-conditioned Diffusion Policy (method dp) on cached embeddings of a frozen world model");
+  td->add_option("--data", dp->o.data, "expert training set (.h5), the world model's")->required();
+  td->add_option("--wm", dp->o.wm, "the frozen world model (wm.safetensors)")->required();
+  td->add_option("--out", dp->o.out, "output dp.safetensors (curves .csv/.png and the .ckpt/ checkpoint go next to it)")->required();
+  td->add_option("--config", dp->config_json,
+                 "size overrides as JSON, merged into the defaults, e.g. '{\"unet\": {\"down_dims\": [32, 64, 128]}}'");
+  td->add_option("--cache-dir", dp->o.cache_dir, "latent caches (default: <out folder>/latents)");
+  td->add_option("--goal-offset", dp->o.goal_offset, "hindsight goals up to this many steps ahead (the protocol's goal_offset)")
+      ->check(CLI::Range(1, 10000));
+  td->add_option("--steps", dp->o.steps, "optimiser steps")->check(CLI::Range(1L, 100000000L));
+  td->add_option("--batch", dp->o.batch, "samples per step")->check(CLI::Range(1, 1 << 20));
+  td->add_option("--lr", dp->o.lr, "AdamW learning rate")->check(CLI::PositiveNumber);
+  td->add_option("--warmup", dp->o.warmup_steps, "linear warm-up steps");
+  td->add_option("--eval-every", dp->o.eval_every, "steps between validation + checkpoint (0: 20 per run)");
+  td->add_option("--split-seed", dp->o.split_seed, "episode split seed (default: the world model's training seed)");
+  td->add_option("--seed", dp->o.seed, "batch and noise seed");
+  td->add_option("--threads", dp->o.threads, "torch threads")->check(CLI::Range(1, 256));
+  td->add_option("--max-minutes", dp->o.max_minutes, "wall-time limit; checkpoints first, --resume continues");
+  td->add_flag("--resume", dp->o.resume, "continue from <out stem>.ckpt/ (same options required)");
+  td->add_flag("--json", dp->json, "print a JSON summary");
+  td->add_flag("--quiet", dp->quiet, "no progress bar");
+  td->callback([dp] { SetExitCode(RunTrainDp(*dp)); });
 
   auto r = std::make_shared<RecalibrateArgs>();
   CLI::App* rc = app.add_subcommand("recalibrate-wm", "Re-estimate a world model's BatchNorm statistics on its training set");

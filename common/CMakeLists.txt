@@ -26,7 +26,7 @@ add_library(prism_planning STATIC
 target_link_libraries(prism_planning PUBLIC prism_util)
 
 # The Eigen inference engine: layers, safetensors, the world model, the prior head, model sets.
-add_library(prism_nn STATIC nn/safetensors.cc nn/layers.cc nn/layers_1d.cc nn/conditional_unet1d.cc nn/ddim_sampler.cc nn/model_io.cc nn/world_model.cc nn/prior_head.cc nn/model_bundle.cc)
+add_library(prism_nn STATIC nn/safetensors.cc nn/layers.cc nn/layers_1d.cc nn/conditional_unet1d.cc nn/ddim_sampler.cc nn/diffusion_policy.cc nn/model_io.cc nn/world_model.cc nn/prior_head.cc nn/model_bundle.cc)
 target_link_libraries(prism_nn PUBLIC prism_planning prism_contract)
 
 # Planning in a world model's latent space: the world-model cost and LatentPlanner (one plan call of any method).
@@ -63,7 +63,7 @@ add_library(prism_dataset STATIC dataset/episode_dataset.cc dataset/collect.cc d
 target_link_libraries(prism_dataset PUBLIC prism_tasks prism_nn hdf5::hdf5)
 
 # Policies over tasks: the latent methods and the oracles behind one Policy interface.
-add_library(prism_policy STATIC policy/latent_policy.cc policy/oracle_policy.cc)
+add_library(prism_policy STATIC policy/latent_policy.cc policy/oracle_policy.cc policy/dp_policy.cc)
 target_link_libraries(prism_policy PUBLIC prism_latent prism_tasks)
 
 # The evaluation protocol, the episode runner, the world-model probe and the planner's own data.

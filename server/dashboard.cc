@@ -24,7 +24,7 @@ th{background:#f3f3f3}td.l,th.l{text-align:left}
 <div id="details"></div>
 <script>
 "use strict";
-const METHODS=["bc","mppi","mppi_warm","prism_mppi","prism_cem","cem","oracle_mppi","oracle_cem"];
+const METHODS=["bc","dp","mppi","mppi_warm","prism_mppi","prism_cem","cem","oracle_mppi","oracle_cem"];
 const COLORS=["#1f77b4","#ff7f0e","#2ca02c","#d62728","#9467bd","#8c564b","#e377c2"];
 const sel=document.getElementById("baseline");
 for(const m of METHODS){const o=document.createElement("option");o.value=m;o.textContent=m;if(m==="mppi")o.selected=true;sel.appendChild(o);}

@@ -208,7 +208,7 @@ StatusOr<SweepPlan> ValidateAndPlan(const json& spec, const SweepLimits& limits,
   long double cells_count = 0;
   for (const json& m : methods) {
     const Method method = ParseMethod(m.get<std::string>()).value();
-    const long double per_task = (MethodUsesSamples(method) ? ks.size() : 1.0L) * (MethodUsesPrior(method) ? scales.size() : 1.0L);
+    const long double per_task = (MethodUsesSamples(method) ? ks.size() : 1.0L) * (MethodUsesPriorScale(method) ? scales.size() : 1.0L);
     cells_count += per_task * tasks.size();
   }
   const long double jobs_count = cells_count * seeds.size() * jobs_per_seed;

@@ -3,10 +3,12 @@
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(prism_train STATIC
   torch_models.cc
+  torch_unet1d.cc
   sigreg.cc
   world_model_trainer.cc
   predictor_trainer.cc
   prior_trainer.cc
+  dp_trainer.cc
   line_plot.cc
 )
 target_link_libraries(prism_train PUBLIC prism_dataset ${TORCH_LIBRARIES} ${OpenCV_LIBS})

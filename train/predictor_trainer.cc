@@ -131,16 +131,6 @@ ValResult Validate(TorchWorldModel& wm, const LatentData& d, int horizon, const 
   return v;
 }
 
-std::string CacheName(const std::string& data_path, const std::string& digest) {
-  // Stem plus a hash of the absolute path, so two sets with one file name do not share a cache.
-  uint64_t h = kFnvOffset;
-  for (char ch : fs::absolute(data_path).string()) {
-    h ^= static_cast<unsigned char>(ch);
-    h *= 1099511628211ull;
-  }
-  return fs::path(data_path).stem().string() + "-" + Hex12(h).substr(0, 6) + "-" + digest + ".z.h5";
-}
-
 }  // namespace
 
 StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
@@ -199,7 +189,7 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
                              std::to_string(c.image_size) + " px, A=" + std::to_string(c.action_dim) + ")");
     LatentCacheInfo info;
     PRISM_ASSIGN_OR_RETURN(Eigen::MatrixXf z, CachedLatents(o.encoder, eigen_wm, *ds,
-                                                            (fs::path(cache_dir) / CacheName(path, enc_digest)).string(),
+                                                            (fs::path(cache_dir) / LatentCacheName(path, enc_digest)).string(),
                                                             o.threads, o.progress, &info));
     zs.push_back(torch::from_blob(z.data(), {z.cols(), z.rows()}, torch::kFloat32).clone());
     Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> act = ds->actions();

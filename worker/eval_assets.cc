@@ -49,8 +49,13 @@ std::string EvalAssets::TrainSetPath(const std::string& task) const {
 }
 
 int AssetOptions::TrainEpisodes(const std::string& task) const {
-  if (train_episodes > 0) return train_episodes;
-  return task == "cube" ? 1000 : 2000;  // the shipped models' training sets (models/<task>/card.md)
+  return train_episodes > 0 ? train_episodes : ShippedDataSets(task).train_episodes;
+}
+std::string AssetOptions::TrainRecipe(const std::string& task) const {
+  return train_recipe.empty() ? ShippedDataSets(task).train_recipe : train_recipe;
+}
+std::string AssetOptions::EvalRecipe(const std::string& task) const {
+  return eval_recipe.empty() ? ShippedDataSets(task).eval_recipe : eval_recipe;
 }
 
 nlohmann::json EvalAssets::Describe(const EpisodeDataset& d) const {
@@ -65,8 +70,8 @@ nlohmann::json EvalAssets::Describe(const EpisodeDataset& d) const {
 EvalAssets::SetSpec EvalAssets::Spec(const std::string& task, contract::PairSource role) const {
   if (role == contract::PairSource::kTrainSet)
     return {"training set", "--train", TrainSetPath(task), options_.TrainEpisodes(task), options_.train_seed,
-            options_.train_recipe};
-  return {"evaluation set", "--eval", EvalSetPath(task), options_.eval_episodes, options_.eval_seed, options_.eval_recipe};
+            options_.TrainRecipe(task)};
+  return {"evaluation set", "--eval", EvalSetPath(task), options_.eval_episodes, options_.eval_seed, options_.EvalRecipe(task)};
 }
 
 Status EvalAssets::Generate(const std::string& task, const SetSpec& spec) {
@@ -131,9 +136,9 @@ nlohmann::json LoadedModels::ToJson() const {
   return j;
 }
 
-StatusOr<LoadedModels> EvalAssets::Models(const contract::ModelRef& ref, bool need_prior) {
+StatusOr<LoadedModels> EvalAssets::Models(const contract::ModelRef& ref, Method method) {
   PRISM_RETURN_IF_ERROR(contract::ValidateModelSetName(ref.name));
-  const std::string key = ref.name + (need_prior ? "#prior" : "");
+  const std::string key = ref.name + (MethodUsesPrior(method) ? "#prior" : "") + (MethodUsesDiffusionPolicy(method) ? "#dp" : "");
   std::lock_guard lock(mu_);
   auto it = models_.find(key);
   if (it == models_.end()) {
@@ -146,7 +151,7 @@ StatusOr<LoadedModels> EvalAssets::Models(const contract::ModelRef& ref, bool ne
     auto digest = contract::DigestModelSet(m.dir);
     if (!digest.ok()) return digest.status().WithContext(what);
     m.digest = *digest;
-    auto b = ModelBundle::Load(m.dir, need_prior);
+    auto b = ModelBundle::LoadFor(m.dir, method);
     if (!b.ok()) return b.status().WithContext(what);
     m.bundle = *b;
     spdlog::info("event=models_loaded name={} dir={} sha256={}", m.name, m.dir, m.digest.sha256);

@@ -9,8 +9,8 @@
 // both make it), written to a temporary file and renamed into place by the dataset writer.
 // The same flags give the same file on every machine. An existing file whose seed,
 // episode count or recipe differs from the flags is refused (delete it or pass matching
-// flags). The training-set defaults (seed 0, recipe v1, PushT 2,000 and Cube 1,000
-// episodes) remake the shipped models' training sets.
+// flags). The defaults remake the shipped models' sets (ShippedDataSets in
+// common/dataset/collect.h: PushT recipe v2 with 8,500 training episodes, Cube v1 with 1,000).
 //
 // Models: a job names a model set (common/contract/model_ref.h), loaded from
 // <models_dir>/<name>/wm.safetensors (+ prior.safetensors when the method uses the
@@ -39,15 +39,18 @@ struct AssetOptions {
   int eval_episodes = 200;
   uint64_t eval_seed = 1000;
   int eval_image_size = 64;
-  // The collection recipe of a generated evaluation set (common/dataset/collect.h: v1 matches the shipped
-  // models' evaluation set; v2 the reference's pace). An existing file with another "recipe" is refused.
-  std::string eval_recipe = "v1";
+  // The collection recipe of a generated evaluation set (common/dataset/collect.h: v1, v2; empty: the task's
+  // shipped set's). An existing file with another "recipe" is refused.
+  std::string eval_recipe;
   int collect_threads = 1;
-  // The training set (reference protocol): episodes (0: the task's shipped default), seed, recipe.
+  // The training set (reference protocol): episodes (0: the task's shipped default), seed, recipe (empty: the
+  // shipped default).
   int train_episodes = 0;
   uint64_t train_seed = 0;
-  std::string train_recipe = "v1";
+  std::string train_recipe;
   int TrainEpisodes(const std::string& task) const;
+  std::string TrainRecipe(const std::string& task) const;
+  std::string EvalRecipe(const std::string& task) const;
 };
 
 // A loaded model set and the digests of the files it was loaded from.
@@ -67,9 +70,9 @@ class EvalAssets {
   StatusOr<const EpisodeDataset*> EvalSet(const std::string& task);
   // The set a job's start/goal pairs come from: the evaluation set or the training set.
   StatusOr<const EpisodeDataset*> PairSet(const std::string& task, contract::PairSource role);
-  // The model set `ref` names under --models-dir. A pinned digest that differs from the files' is
-  // FailedPrecondition naming both digests.
-  StatusOr<LoadedModels> Models(const contract::ModelRef& ref, bool need_prior);
+  // The model set `ref` names under --models-dir, with the files `method` needs (ModelBundle::LoadFor). A pinned
+  // digest that differs from the files' is FailedPrecondition naming both digests.
+  StatusOr<LoadedModels> Models(const contract::ModelRef& ref, Method method);
   // {"path", "seed", "episodes", "frames", "image_size"} of a loaded set.
   nlohmann::json Describe(const EpisodeDataset& data) const;
   std::string EvalSetPath(const std::string& task) const;

@@ -28,7 +28,7 @@ StatusOr<JobOutput> RunJob(const json& payload, EvalAssets& assets, int threads,
   json models_used = nullptr;
   if (!MethodIsOracle(o.method)) {
     const contract::ModelRef ref = spec.models.value_or(contract::ModelRef{spec.task, std::nullopt});
-    PRISM_ASSIGN_OR_RETURN(LoadedModels loaded, assets.Models(ref, MethodUsesPrior(o.method)));
+    PRISM_ASSIGN_OR_RETURN(LoadedModels loaded, assets.Models(ref, o.method));
     models = loaded.bundle;
     models_used = loaded.ToJson();
   }

@@ -25,15 +25,17 @@ int main(int argc, char** argv) {
   app.add_option("--models-dir", o.assets.models_dir, "model sets: <dir>/<name>/wm.safetensors, prior.safetensors (a sweep names a set; the default set of a task is named after the task)")->capture_default_str();
   app.add_option("--eval-episodes", o.assets.eval_episodes, "episodes of a generated evaluation set (an existing one must match)")->check(CLI::Range(1, 1000000))->capture_default_str();
   app.add_option("--eval-seed", o.assets.eval_seed, "seed of a generated evaluation set (an existing one must match)")->capture_default_str();
-  app.add_option("--eval-recipe", o.assets.eval_recipe, "collection recipe of a generated evaluation set (v1, v2)")
-      ->check(CLI::IsMember({"v1", "v2"}))->capture_default_str();
+  app.add_option("--eval-recipe", o.assets.eval_recipe,
+                 "collection recipe of a generated evaluation set (v1, v2; default: the shipped models' set, pusht v2, cube v1)")
+      ->check(CLI::IsMember({"v1", "v2"}));
   app.add_option("--train-episodes", o.assets.train_episodes,
                  "episodes of a generated training set, which the reference protocol draws pairs from (0: the shipped "
-                 "models' set, pusht 2000, cube 1000; an existing one must match)")
+                 "models' set, pusht 8500, cube 1000; an existing one must match)")
       ->check(CLI::Range(0, 1000000))->capture_default_str();
   app.add_option("--train-seed", o.assets.train_seed, "seed of a generated training set")->capture_default_str();
-  app.add_option("--train-recipe", o.assets.train_recipe, "collection recipe of a generated training set (v1, v2)")
-      ->check(CLI::IsMember({"v1", "v2"}))->capture_default_str();
+  app.add_option("--train-recipe", o.assets.train_recipe,
+                 "collection recipe of a generated training set (v1, v2; default: the shipped models' set, pusht v2, cube v1)")
+      ->check(CLI::IsMember({"v1", "v2"}));
   app.add_option("--eval-image-size", o.assets.eval_image_size, "image size of a generated evaluation set")->check(CLI::Range(8, 1024))->capture_default_str();
   app.add_option("--test-delay-ms", o.test_delay_ms, "testing only: wait this long after each claim, heartbeating")->group("Testing");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();

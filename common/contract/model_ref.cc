@@ -131,7 +131,7 @@ StatusOr<ModelSetDigest> DigestModelSet(const std::string& dir) {
     manifest += hex + "  " + name + "\n";
     d.files[name] = hex;
   }
-  if (d.files.empty()) return NotFound("model set '" + dir + "' holds no weight files (wm.safetensors, prior.safetensors)");
+  if (d.files.empty()) return NotFound("model set '" + dir + "' holds no weight files (wm.safetensors, prior.safetensors, dp.safetensors)");
   Sha256 h;
   h.Update(manifest.data(), manifest.size());
   PRISM_ASSIGN_OR_RETURN(d.sha256, h.Finish());

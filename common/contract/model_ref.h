@@ -32,7 +32,7 @@
 namespace prism::contract {
 
 // The weight files a model set may hold, in manifest (name) order.
-inline constexpr const char* kModelSetFiles[] = {"prior.safetensors", "wm.safetensors"};
+inline constexpr const char* kModelSetFiles[] = {"dp.safetensors", "prior.safetensors", "wm.safetensors"};
 
 struct ModelRef {
   std::string name;

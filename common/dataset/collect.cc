@@ -61,6 +61,24 @@ Status CollectEpisode(Task& task, Expert& expert, uint64_t seed, int episode, in
   return Status::Ok();
 }
 
+ShippedSets ShippedDataSets(const std::string& task) {
+  ShippedSets s;
+  if (task == "pusht") {
+    s.train_episodes = 8500;
+    s.train_recipe = s.eval_recipe = "v2";
+  } else {
+    s.train_episodes = 1000;
+    s.train_recipe = s.eval_recipe = "v1";
+  }
+  return s;
+}
+
+std::string ShippedSets::CollectCommand(const std::string& task, bool training, const std::string& out) const {
+  return "prism collect --task " + task + " --episodes " + std::to_string(training ? train_episodes : eval_episodes) +
+         " --seed " + std::to_string(training ? train_seed : eval_seed) + " --recipe " +
+         (training ? train_recipe : eval_recipe) + " --out " + out;
+}
+
 Status ApplyCollectRecipe(const std::string& recipe, CollectOptions* o) {
   if (o->task != "pusht" && o->task != "cube") return InvalidArgument("collect recipe: unknown task '" + o->task + "'");
   const bool pusht = o->task == "pusht";

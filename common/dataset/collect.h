@@ -65,6 +65,23 @@ struct CollectSummary {
 // Sets o->task-specific fields (task must be set); an unknown name is an error listing the valid ones.
 Status ApplyCollectRecipe(const std::string& recipe, CollectOptions* o);
 
+// The data sets the shipped models (models/<task>/, see their cards) were trained and are evaluated on: the
+// defaults of the sets workers generate (worker/eval_assets.h) and of the hints the CLI prints.
+//   pusht  training 8,500 episodes, seed 0, v2; evaluation 200 episodes, seed 1000, v2 (issue 12's models)
+//   cube   training 1,000 episodes, seed 0, v1; evaluation 200 episodes, seed 1000, v1
+// An unknown task gets the v1 defaults (MakeTask names the error).
+struct ShippedSets {
+  int train_episodes = 0;
+  uint64_t train_seed = 0;
+  std::string train_recipe;
+  int eval_episodes = 200;
+  uint64_t eval_seed = 1000;
+  std::string eval_recipe;
+  // "prism collect --task T --episodes N --seed S --recipe R --out OUT" for the training or evaluation set.
+  std::string CollectCommand(const std::string& task, bool training, const std::string& out) const;
+};
+ShippedSets ShippedDataSets(const std::string& task);
+
 int DefaultMaxSteps(const std::string& task);
 double DefaultActionNoise(const std::string& task);
 

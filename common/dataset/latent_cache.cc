@@ -155,6 +155,15 @@ StatusOr<Eigen::MatrixXf> EncodeFrames(const WorldModel& wm, const EpisodeDatase
   return feats;
 }
 
+std::string LatentCacheName(const std::string& data_path, const std::string& wm_digest) {
+  uint64_t h = kFnvOffset;
+  for (char ch : std::filesystem::absolute(data_path).string()) {
+    h ^= static_cast<unsigned char>(ch);
+    h *= 1099511628211ull;
+  }
+  return std::filesystem::path(data_path).stem().string() + "-" + Hex12(h).substr(0, 6) + "-" + wm_digest + ".z.h5";
+}
+
 StatusOr<Eigen::MatrixXf> CachedLatents(const std::string& wm_path, const WorldModel& wm, const EpisodeDataset& data,
                                         const std::string& cache_path, int threads, bool progress, LatentCacheInfo* info) {
   const auto t0 = std::chrono::steady_clock::now();

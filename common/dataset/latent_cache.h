@@ -35,6 +35,10 @@ struct LatentCacheInfo {
   }
 };
 
+// The cache file name for dataset `data_path` under a world model with FileDigest `wm_digest`:
+// <stem>-<6 hex digits of the absolute path's hash>-<wm_digest>.z.h5 (two sets with one file name never share).
+std::string LatentCacheName(const std::string& data_path, const std::string& wm_digest);
+
 // The latents of `data` under the world model at `wm_path`: read from `cache_path` when
 // it matches (see the header comment), else encoded and written there.
 StatusOr<Eigen::MatrixXf> CachedLatents(const std::string& wm_path, const WorldModel& wm, const EpisodeDataset& data,

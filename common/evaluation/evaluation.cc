@@ -4,6 +4,7 @@
 #include <chrono>
 #include <mutex>
 
+#include "common/policy/dp_policy.h"
 #include "common/policy/latent_policy.h"
 #include "common/policy/oracle_policy.h"
 #include "common/util/progress.h"
@@ -102,6 +103,10 @@ StatusOr<std::unique_ptr<Policy>> MakePolicy(Method method, const PlannerConfig&
   if (models.world_model->config().action_dim != task.action_dim())
     return InvalidArgument("world model has action_dim " + std::to_string(models.world_model->config().action_dim) +
                            ", task '" + std::string(task.name()) + "' has " + std::to_string(task.action_dim()));
+  if (MethodUsesDiffusionPolicy(method)) {
+    PRISM_ASSIGN_OR_RETURN(auto p, DpPolicy::Create(models.world_model.get(), models.dp.get(), task));
+    return std::unique_ptr<Policy>(std::move(p));
+  }
   PRISM_ASSIGN_OR_RETURN(auto p, LatentPolicy::Create(method, config, models.world_model.get(),
                                                       MethodUsesPrior(method) ? models.prior.get() : nullptr, &task));
   return std::unique_ptr<Policy>(std::move(p));

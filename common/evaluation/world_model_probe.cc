@@ -53,8 +53,8 @@ nlohmann::json ProbeResult::ToJson() const {
 StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDataset& data, const ModelBundle& models) {
   PRISM_RETURN_IF_ERROR(o.planner.Validate());
   if (o.pairs < 1) return InvalidArgument("probe: pairs must be >= 1");
-  if (MethodIsOracle(o.method))
-    return InvalidArgument("probe: " + std::string(MethodName(o.method)) + " has no world model to probe");
+  if (MethodIsOracle(o.method) || MethodUsesDiffusionPolicy(o.method))
+    return InvalidArgument("probe: " + std::string(MethodName(o.method)) + " makes no plan call over a world model to probe");
   if (!models.world_model) return FailedPrecondition("probe: needs a world model (--models DIR)");
   if (MethodUsesPrior(o.method) && !models.prior)
     return FailedPrecondition("probe: method '" + std::string(MethodName(o.method)) + "' needs prior.safetensors");

@@ -6,7 +6,7 @@
 namespace prism {
 namespace {
 
-constexpr std::array<std::pair<Method, std::string_view>, 8> kNames = {{
+constexpr std::array<std::pair<Method, std::string_view>, 9> kNames = {{
     {Method::kBc, "bc"},
     {Method::kMppi, "mppi"},
     {Method::kMppiWarm, "mppi_warm"},
@@ -15,6 +15,7 @@ constexpr std::array<std::pair<Method, std::string_view>, 8> kNames = {{
     {Method::kCem, "cem"},
     {Method::kOracleMppi, "oracle_mppi"},
     {Method::kOracleCem, "oracle_cem"},
+    {Method::kDp, "dp"},
 }};
 
 }  // namespace
@@ -53,7 +54,8 @@ InitMode MethodInitMode(Method m) {
 
 Optimizer MethodOptimizer(Method m) {
   switch (m) {
-    case Method::kBc: return Optimizer::kNone;
+    case Method::kBc:
+    case Method::kDp: return Optimizer::kNone;
     case Method::kPrismCem:
     case Method::kCem:
     case Method::kOracleCem: return Optimizer::kCem;
@@ -64,9 +66,10 @@ Optimizer MethodOptimizer(Method m) {
 bool MethodUsesPrior(Method m) {
   return m == Method::kBc || m == Method::kMppiWarm || m == Method::kPrismMppi || m == Method::kPrismCem;
 }
-bool MethodUsesWorldModel(Method m) { return m != Method::kBc && !MethodIsOracle(m); }
+bool MethodUsesWorldModel(Method m) { return m != Method::kBc && m != Method::kDp && !MethodIsOracle(m); }
 bool MethodIsOracle(Method m) { return m == Method::kOracleMppi || m == Method::kOracleCem; }
-bool MethodUsesSamples(Method m) { return m != Method::kBc; }
+bool MethodUsesDiffusionPolicy(Method m) { return m == Method::kDp; }
+bool MethodUsesSamples(Method m) { return m != Method::kBc && m != Method::kDp; }
 
 bool MethodUsesPriorScale(Method m) { return MethodUsesPrior(m) && m != Method::kBc; }
 

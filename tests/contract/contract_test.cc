@@ -85,6 +85,27 @@ TEST(JobSpec, AxisRuleDropsKForBcAndSWithoutAPriorScale) {
   EXPECT_NE(parsed.status().message().find("job.K must be an integer"), std::string::npos) << parsed.status().message();
 }
 
+TEST(JobSpec, DpHasNoKAndNoSLikeBc) {
+  EXPECT_FALSE(AxesOf(Method::kDp, 128, 1.0).k.has_value());
+  EXPECT_FALSE(AxesOf(Method::kDp, 128, 1.0).s.has_value());
+  JobSpec j = SampleJob();
+  j.method = Method::kDp;
+  j.k.reset();
+  j.s.reset();
+  json wire = j.ToJson();
+  EXPECT_TRUE(wire["K"].is_null() && wire["s"].is_null()) << wire.dump();
+  ASSERT_TRUE(JobSpec::FromJson(wire).ok());
+  for (Method m : {Method::kBc, Method::kDp}) {  // a K is refused the same way for both
+    json with_k = wire;
+    with_k["method"] = std::string(MethodName(m));
+    with_k["K"] = 32;
+    auto parsed = JobSpec::FromJson(with_k);
+    ASSERT_FALSE(parsed.ok());
+    EXPECT_NE(parsed.status().message().find("job.K must be null for method " + std::string(MethodName(m))), std::string::npos)
+        << parsed.status().message();
+  }
+}
+
 TEST(JobSpec, LegacyPayloadsWithKInsideThePlannerParseWhenBothCopiesAgree) {
   json wire = SampleJob().ToJson();
   wire["planner"]["samples"] = 64;

@@ -6,7 +6,7 @@ namespace prism {
 namespace {
 
 TEST(Method, NamesRoundTrip) {
-  const std::vector<std::string> expected = {"bc", "mppi", "mppi_warm", "prism_mppi", "prism_cem", "cem", "oracle_mppi", "oracle_cem"};
+  const std::vector<std::string> expected = {"bc", "mppi", "mppi_warm", "prism_mppi", "prism_cem", "cem", "oracle_mppi", "oracle_cem", "dp"};
   ASSERT_EQ(AllMethods().size(), expected.size());
   for (size_t i = 0; i < expected.size(); ++i) {
     EXPECT_EQ(MethodName(AllMethods()[i]), expected[i]);
@@ -42,6 +42,15 @@ TEST(Method, Properties) {
   EXPECT_FALSE(MethodIsOracle(Method::kCem));
   EXPECT_EQ(MethodOptimizer(Method::kOracleCem), Optimizer::kCem);
   EXPECT_EQ(MethodInitMode(Method::kOracleCem), InitMode::kNone);
+  // dp: a planner-free policy over the world model's embeddings (no K, no s, no prior, no predictor).
+  EXPECT_TRUE(MethodUsesDiffusionPolicy(Method::kDp));
+  EXPECT_FALSE(MethodUsesDiffusionPolicy(Method::kBc));
+  EXPECT_FALSE(MethodUsesSamples(Method::kDp));
+  EXPECT_FALSE(MethodUsesPrior(Method::kDp));
+  EXPECT_FALSE(MethodUsesPriorScale(Method::kDp));
+  EXPECT_FALSE(MethodUsesWorldModel(Method::kDp));
+  EXPECT_FALSE(MethodIsOracle(Method::kDp));
+  EXPECT_EQ(MethodOptimizer(Method::kDp), Optimizer::kNone);
 }
 
 }  // namespace

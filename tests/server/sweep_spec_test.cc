@@ -91,6 +91,24 @@ TEST(SweepSpec, ExpandsAndSkipsMeaninglessAxes) {
   EXPECT_EQ(batches, (std::set<std::pair<int, int>>{{0, 4}, {4, 4}, {8, 2}}));
 }
 
+TEST(SweepSpec, DpDropsTheKAndSAxesLikeBc) {
+  std::vector<FieldError> errors;
+  auto plan = Plan({{"name", "t"},
+                    {"grid", {{"task", {"pusht", "cube"}}, {"method", {"bc", "dp"}}, {"K", {32, 64, 128}}, {"s", {0.5, 1.0}}}},
+                    {"episodes", 10}},
+                   &errors);
+  ASSERT_TRUE(plan.ok()) << plan.status().ToString();
+  EXPECT_EQ(plan->cells, 4);  // (bc, dp) x 2 tasks: one cell each, whatever the K and s grids
+  int dp = 0;
+  for (const auto& j : plan->jobs)
+    if (j.method == Method::kDp) {
+      ++dp;
+      EXPECT_FALSE(j.k.has_value());
+      EXPECT_FALSE(j.s.has_value());
+    }
+  EXPECT_EQ(dp, 2);
+}
+
 TEST(SweepSpec, ScalarsAndDefaults) {
   std::vector<FieldError> errors;
   auto plan = Plan({{"name", "t"}, {"grid", {{"task", "cube"}, {"method", "oracle_mppi"}}}, {"planner", {{"iterations", 3}}}},

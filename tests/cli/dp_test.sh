@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# The Diffusion Policy (method dp, issue 13) end to end on a tiny PushT set:
+#   * train-dp on cached embeddings of a frozen world model is deterministic at one thread, a run stopped by
+#     its step budget and continued with --resume gives the same file as an uninterrupted one, and it writes
+#     its curves; a resume with other options is refused;
+#   * prism eval --method dp runs the file, gives the same per-episode outcomes on 1 and 2 threads, and reports
+#     no K or s;
+#   * a dp file next to a world model it was not trained on, a model set without dp.safetensors and dp with a
+#     K grid in a job are refused with errors that name the problem.
+set -euo pipefail
+prism="$1"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+$prism collect --task pusht --episodes 12 --seed 3 --image-size 16 --out "$tmp/train.h5" --quiet --json > /dev/null
+$prism collect --task pusht --episodes 6 --seed 1000 --image-size 16 --out "$tmp/eval.h5" --quiet --json > /dev/null
+for run in a b; do
+  $prism train-wm --task pusht --data "$tmp/train.h5" --out "$tmp/wm-$run/wm.safetensors" --config '{"encoder_channels":[8,16]}' \
+    --epochs 1 --steps-per-epoch 2 --batch 4 --warmup 1 --threads 1 --seed "$([ $run = a ] && echo 0 || echo 1)" --quiet --json > /dev/null
+done
+cfg='{"unet": {"down_dims": [8, 16], "step_embed": 8, "kernel": 3, "groups": 4, "horizon": 28}}'
+dp=(--data "$tmp/train.h5" --wm "$tmp/wm-a/wm.safetensors" --config "$cfg" --batch 8 --warmup 2 --threads 1 --quiet --json)
+$prism train-dp "${dp[@]}" --steps 6 --eval-every 3 --out "$tmp/dp1/dp.safetensors" > "$tmp/dp1.json"
+$prism train-dp "${dp[@]}" --steps 6 --eval-every 3 --out "$tmp/dp2/dp.safetensors" --cache-dir "$tmp/dp1/latents" > "$tmp/dp2.json"
+# Stopped after its first evaluation by a tiny time limit, then resumed.
+$prism train-dp "${dp[@]}" --steps 6 --eval-every 3 --out "$tmp/dp3/dp.safetensors" --max-minutes 0.00001 > "$tmp/dp3-stop.json"
+$prism train-dp "${dp[@]}" --steps 6 --eval-every 3 --out "$tmp/dp3/dp.safetensors" --resume > "$tmp/dp3.json"
+if $prism train-dp "${dp[@]}" --steps 9 --eval-every 3 --out "$tmp/dp3/dp.safetensors" --resume > /dev/null 2> "$tmp/err"; then
+  echo "resume with other options accepted"; exit 1
+fi
+grep -q "other options" "$tmp/err"
+test -s "$tmp/dp1/dp.csv" && test -s "$tmp/dp1/dp.png"
+python3 - "$tmp" <<'PY'
+import json, struct, sys
+tmp = sys.argv[1]
+def tensors(path):
+    b = open(path, "rb").read()
+    n = struct.unpack("<Q", b[:8])[0]
+    h = json.loads(b[8:8 + n])
+    return {k: b[8 + n + v["data_offsets"][0]:8 + n + v["data_offsets"][1]] for k, v in h.items() if k != "__metadata__"}
+t1, t2, t3 = (tensors(f"{tmp}/dp{i}/dp.safetensors") for i in (1, 2, 3))
+assert t1.keys() == t2.keys() and all(t1[k] == t2[k] for k in t1), "train-dp is not deterministic at one thread"
+assert all(t1[k] == t3[k] for k in t1), "a resumed train-dp differs from an uninterrupted one"
+a, stop, res = (json.load(open(f"{tmp}/{n}.json")) for n in ("dp1", "dp3-stop", "dp3"))
+assert a["steps"] == 6 and a["best_step"] in (3, 6) and a["latents"]["reused"] is False, a
+assert json.load(open(f"{tmp}/dp2.json"))["latents"]["reused"] is True
+assert stop["stopped_by_time_limit"] is True and stop["steps"] == 3, stop
+assert res["steps"] == 6 and res["best_step"] == a["best_step"], res
+assert res["best_val"]["val_denoise"] == a["best_val"]["val_denoise"], (res["best_val"], a["best_val"])
+b = open(f"{tmp}/dp1/dp.safetensors", "rb").read()
+meta = json.loads(b[8:8 + struct.unpack("<Q", b[:8])[0]])["__metadata__"]
+assert meta["format"] == "prism-dp-v1" and json.loads(meta["config"])["execute"] == 25
+prov = json.loads(meta["provenance"])
+assert prov["select_rule"].startswith("lowest validation denoising loss") and prov["goal_offset"] == 25, prov
+lo, hi = json.loads(meta["normalizer"])["min"], json.loads(meta["normalizer"])["max"]
+assert len(lo) == 2 and all(l < h for l, h in zip(lo, hi))
+PY
+mkdir -p "$tmp/m" "$tmp/wrong"
+cp "$tmp/wm-a/wm.safetensors" "$tmp/dp1/dp.safetensors" "$tmp/m/"
+ev=(--task pusht --method dp --seed 4 --episodes 4 --data "$tmp/eval.h5" --quiet --json)
+$prism eval "${ev[@]}" --models "$tmp/m" --threads 1 > "$tmp/e1.json"
+$prism eval "${ev[@]}" --models "$tmp/m" --threads 2 > "$tmp/e2.json"
+python3 - "$tmp" <<'PY'
+import json, sys
+tmp = sys.argv[1]
+a, b = (json.load(open(f"{tmp}/e{i}.json")) for i in (1, 2))
+key = lambda e: (e["episode"], e["success"], e["steps"], round(e["final_distance"], 9))
+assert [key(e) for e in a["episodes"]] == [key(e) for e in b["episodes"]], "dp outcomes depend on --threads"
+assert a["method"] == "dp" and len(a["episodes"]) == 4
+assert all(e["plan_calls"] >= 1 for e in a["episodes"])
+PY
+# The dp file next to another world model: named error.
+cp "$tmp/wm-b/wm.safetensors" "$tmp/dp1/dp.safetensors" "$tmp/wrong/"
+if $prism eval "${ev[@]}" --models "$tmp/wrong" > /dev/null 2> "$tmp/err"; then echo "dp with another world model accepted"; exit 1; fi
+grep -q "another world model" "$tmp/err"
+# No dp file: the error names it.
+if $prism eval "${ev[@]}" --models "$tmp/wm-a" > /dev/null 2> "$tmp/err"; then echo "dp without dp.safetensors accepted"; exit 1; fi
+grep -q "dp.safetensors" "$tmp/err"
+echo ok
