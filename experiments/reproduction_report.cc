@@ -24,10 +24,21 @@ const std::vector<int> kKs = {32, 64, 128};
 
 std::string TaskName(const std::string& t) { return t == "pusht" ? "PushT" : t == "cube" ? "Cube" : t; }
 
+// bc and dp: one cell per task (no K), shown in the K = 32 column.
+bool PlannerFree(const std::string& m) { return m == "bc" || m == "dp"; }
+
+// Whether any task has a dp cell (the DP row and claims appear only then).
+bool HasDp(const OutcomeTable& t) {
+  for (const auto& task : kTasks)
+    if (t.Find(CellKey::Make(task, "dp", 0))) return true;
+  return false;
+}
+
 std::string MethodName(const std::string& m) {
   static const std::map<std::string, std::string> names = {
       {"bc", "BC-only (prior mean)"}, {"mppi", "Vanilla MPPI"}, {"mppi_warm", "Warm-start MPPI"},
-      {"prism_mppi", "PRISM-MPPI"},   {"prism_cem", "PRISM-CEM"}, {"cem", "CEM"}, {"oracle_mppi", "Oracle MPPI"}, {"oracle_cem", "Oracle CEM"}};
+      {"prism_mppi", "PRISM-MPPI"},   {"prism_cem", "PRISM-CEM"}, {"cem", "CEM"}, {"oracle_mppi", "Oracle MPPI"}, {"oracle_cem", "Oracle CEM"},
+      {"dp", "Diffusion Policy (dp)"}};
   auto it = names.find(m);
   return it == names.end() ? m : it->second;
 }
@@ -55,7 +66,7 @@ std::string Paper(const json& paper, const std::string& task, const std::string&
     if (!p->contains(k)) return "";
     p = &(*p)[k];
   }
-  const std::string kk = method == "bc" ? "-" : std::to_string(K);
+  const std::string kk = PlannerFree(method) ? "-" : std::to_string(K);
   if (!p->contains(kk)) return "";
   const json& v = (*p)[kk];
   return Fmt("%.0f", v[0].get<double>()) + " ± " + Fmt("%.0f", v[1].get<double>());
@@ -187,7 +198,7 @@ std::string SuccessTable(const OutcomeTable& t, const json& paper, const std::ve
     o << "| " << MethodName(m);
     for (const auto& task : kTasks)
       for (int K : kKs) {
-        if (m == "bc" && K != 32) o << " | ″";
+        if (PlannerFree(m) && K != 32) o << " | ″";
         else o << " | " << Both(t, paper, task, m, K);
       }
     o << " |\n";
@@ -264,8 +275,15 @@ void WriteHeader(const OutcomeTable& t, const json& run, std::ostringstream& md)
 
 // Section 1: the main table (paper Table 1), success against K, paired statistics against vanilla MPPI.
 void WriteMainResult(const ReportInputs& in, const OutcomeTable& t, const json& paper, std::ostringstream& md, Report& rep) {
-  md << "## 1. Main result (paper Table 1)\n\n" << SuccessTable(t, paper, {"bc", "mppi", "prism_mppi"});
-  md << "\nDiffusion Policy and the DINO-WM-style encoder ablation of the paper's Table 1 are not part of this system.\n\n";
+  const bool dp = HasDp(t);
+  const std::vector<std::string> main_methods =
+      dp ? std::vector<std::string>{"bc", "dp", "mppi", "prism_mppi"} : std::vector<std::string>{"bc", "mppi", "prism_mppi"};
+  md << "## 1. Main result (paper Table 1)\n\n" << SuccessTable(t, paper, main_methods);
+  md << (dp ? "\nDiffusion Policy (method `dp`): a goal-conditioned UNet1D over 25-step action chunks on the frozen world "
+              "model's embeddings, 10 DDIM steps per chunk (the paper's has its own 224 px image encoder and 19.3 M "
+              "parameters; docs/MODELS.md). The DINO-WM-style encoder ablation of the paper's Table 1 is not part of this system.\n\n"
+            : "\nDiffusion Policy (method `dp`) was not in this run; the DINO-WM-style encoder ablation of the paper's Table 1 "
+              "is not part of this system.\n\n");
   for (const auto& task : kTasks) {
     PlotSpec p;
     p.title = TaskName(task) + ": success rate against K";
@@ -293,13 +311,13 @@ void WriteMainResult(const ReportInputs& in, const OutcomeTable& t, const json& 
        << mine << ").\n\n| task | method | K | " << mine << " | " << in.other_protocol_name
        << " | paper |\n| --- | --- | --- | --- | --- | --- |\n";
     for (const auto& task : kTasks)
-      for (const std::string m : {"bc", "mppi", "prism_mppi"})
+      for (const std::string& m : main_methods)
         for (int K : kKs) {
-          if (m == "bc" && K != kKs[0]) continue;
+          if (PlannerFree(m) && K != kKs[0]) continue;
           const CellOutcomes* a = t.Find(CellKey::Make(task, m, K));
           const CellOutcomes* b = in.other_protocol->Find(CellKey::Make(task, m, K));
           if (!a && !b) continue;
-          md << "| " << TaskName(task) << " | " << MethodName(m) << " | " << (m == "bc" ? std::string("-") : std::to_string(K))
+          md << "| " << TaskName(task) << " | " << MethodName(m) << " | " << (PlannerFree(m) ? std::string("-") : std::to_string(K))
              << " | " << Ours(a) << " | " << Ours(b) << " | " << Paper(paper, task, m, K) << " |\n";
         }
   }
@@ -508,6 +526,17 @@ std::vector<ClaimRow> CheckClaims(const ReportInputs& in, const OutcomeTable& t,
         c.push_back(RunCheck(t, TaskName(task) + " K=" + std::to_string(K), CellKey::Make(task, "prism_mppi", K), CellKey::Make(task, "bc", 0),
                              Rule::kBeats, a, in.within));
     claims.push_back(MakeClaim("BC-only (executing the prior mean) is below PRISM-MPPI", c));
+  }
+  if (HasDp(t)) {
+    // The paper's two Diffusion Policy claims (Table 1 and the conclusion): DP collapses on multimodal PushT,
+    // and matches PRISM-MPPI on unimodal Cube at K = 128.
+    claims.push_back(MakeClaim("Diffusion Policy is below PRISM-MPPI on PushT",
+                               {RunCheck(t, "PushT PRISM K=128 vs DP", CellKey::Make("pusht", "prism_mppi", 128),
+                                         CellKey::Make("pusht", "dp", 0), Rule::kBeats, a, in.within)}));
+    claims.push_back(MakeClaim("Diffusion Policy is comparable (within " + Fmt("%.0f", 100 * in.within) +
+                                   " pp) to PRISM-MPPI on Cube at K = 128",
+                               {RunCheck(t, "Cube DP vs PRISM K=128", CellKey::Make("cube", "dp", 0),
+                                         CellKey::Make("cube", "prism_mppi", 128), Rule::kWithin, a, in.within)}));
   }
   {
     // Prior head + fusion time per plan call, from the episodes' own records (and the benchmark).

@@ -37,7 +37,7 @@ struct ConditionalUnet1DConfig {
   int horizon = 28;                        // T: predicted steps per chunk
   int cond_dim = 128;                      // global condition size (2D)
   int step_embed = 64;                     // E
-  std::vector<int> down_dims = {64, 128, 256};
+  std::vector<int> down_dims = {32, 64, 128};  // the shipped default: 1.3 M parameters (docs/MODELS.md, "Diffusion Policy")
   int kernel = 5;
   int groups = 8;
 

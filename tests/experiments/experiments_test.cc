@@ -34,8 +34,10 @@ json Row(const std::string& task, const std::string& method, int K, double s, in
   rec.prior_ms_per_plan = prior_ms;
   json r = {{"task", task}, {"method", method}, {"seed", seed}, {"episode", episode}, {"success", ok},
             {"plan_calls", 2}, {"ms_per_plan", 10.0}, {"record", rec.ToJson()}};
-  r["K"] = method == "bc" ? json(nullptr) : json(K);
-  r["s"] = (method == "mppi" || method == "cem" || method == "bc" || method == "oracle_mppi" || method == "oracle_cem") ? json(nullptr) : json(s);
+  r["K"] = (method == "bc" || method == "dp") ? json(nullptr) : json(K);
+  r["s"] = (method == "mppi" || method == "cem" || method == "bc" || method == "dp" || method == "oracle_mppi" || method == "oracle_cem")
+               ? json(nullptr)
+               : json(s);
   return r;
 }
 
@@ -210,6 +212,32 @@ TEST(Report, ClaimVerdictsFollowTheMeasuredDifferences) {
   EXPECT_EQ(r.claims[6]["verdict"], "holds");           // 0.1 ms prior time
   EXPECT_NE(r.markdown.find("## 6. The paper's claims, checked"), std::string::npos);
   EXPECT_EQ(r.files.count("reproduction/success-vs-K-pusht.svg"), 1u);
+}
+
+TEST(Report, DiffusionPolicyGetsItsMainTableRowAndTheTwoClaimsWhenItRan) {
+  OutcomeTable t;
+  for (const std::string task : {"pusht", "cube"}) {
+    Fill(t, task, "mppi", 128, 0.4);
+    Fill(t, task, "prism_mppi", 128, 0.8);
+  }
+  ReportInputs in;
+  in.outcomes = &t;
+  in.paper = {{"success", {{"pusht", {{"dp", {{"-", {41, 10}}}}}}}}};
+  const Report without = BuildReproductionReport(in);
+  EXPECT_EQ(without.markdown.find("| Diffusion Policy (dp) |"), std::string::npos);
+  EXPECT_NE(without.markdown.find("Diffusion Policy (method `dp`) was not in this run"), std::string::npos);
+  Fill(t, "pusht", "dp", 0, 0.3);
+  Fill(t, "cube", "dp", 0, 0.8);  // the same episodes as PRISM-MPPI: comparable
+  const Report with = BuildReproductionReport(in);
+  EXPECT_NE(with.markdown.find("| Diffusion Policy (dp) | 30 ± 0 (41 ± 10) | ″ | ″ | 80 ± 0 | ″ | ″ |"), std::string::npos)
+      << with.markdown;
+  ASSERT_EQ(with.claims.size(), without.claims.size() + 2);
+  const json& below = with.claims[6];
+  const json& comparable = with.claims[7];
+  EXPECT_EQ(below["claim"], "Diffusion Policy is below PRISM-MPPI on PushT");
+  EXPECT_EQ(below["verdict"], "holds") << below.dump();
+  EXPECT_NE(comparable["claim"].get<std::string>().find("comparable"), std::string::npos);
+  EXPECT_EQ(comparable["verdict"], "holds") << comparable.dump();
 }
 
 TEST(Report, TheMainTableUnderBothProtocolsSitsBesideTheOwnOne) {

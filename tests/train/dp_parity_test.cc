@@ -115,7 +115,7 @@ TEST(DpFile, BadOrMismatchedFilesGiveNamedErrors) {
   EXPECT_NE(r.status().message().find("prism-dp-v1"), std::string::npos) << r.status().ToString();
   // A config whose sizes disagree with the tensors.
   DiffusionPolicyConfig wrong = e.config;
-  wrong.unet.down_dims = {32, 64, 128};
+  wrong.unet.down_dims = {16, 32, 64};
   const std::string sizes = Temp("prism_dp_bad_sizes.safetensors");
   ActionRange range{Eigen::VectorXf::Zero(2), Eigen::VectorXf::Ones(2)};
   ASSERT_TRUE(ExportSafetensors(*e.torch_model, sizes, {{"format", "prism-dp-v1"}, {"config", wrong.ToJson().dump()},
