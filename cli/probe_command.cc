@@ -35,7 +35,7 @@ int RunProbe(const ProbeArgs& a) {
   auto data = EpisodeDataset::Open(data_path);
   if (!data.ok()) return Fail(data.status().message(), 1);
   const std::string dir = a.models.empty() ? "models/" + a.task : a.models;
-  auto models = ModelBundle::LoadFor(dir, o.method);
+  auto models = ModelBundle::Load(dir, MethodUsesPrior(o.method));  // the probe never runs dp (ProbeWorldModel refuses it)
   if (!models.ok()) return Fail(models.status().ToString(), 1);
   auto r = ProbeWorldModel(o, **data, *models);
   if (!r.ok()) return Fail(r.status().ToString(), 1);

@@ -32,5 +32,9 @@ assert p["plan_reached_cost_ratio_median"] >= 0
 if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --method oracle_mppi 2>&1); then
   echo "oracle_mppi accepted"; exit 1
 fi
-echo "$err" | grep -q "no world model" || { echo "unhelpful error: $err"; exit 1; }
+echo "$err" | grep -q "makes no plan call over a world model" || { echo "unhelpful error: $err"; exit 1; }
+if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --method dp 2>&1); then
+  echo "dp accepted"; exit 1
+fi
+echo "$err" | grep -q "dp makes no plan call" || { echo "unhelpful error: $err"; exit 1; }
 echo ok

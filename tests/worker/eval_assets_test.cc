@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "common/contract/job_spec.h"
+#include "common/dataset/collect.h"
 #include "worker/job_runner.h"
 
 namespace prism::worker {
@@ -92,11 +93,19 @@ TEST_F(PairSets, AnExistingTrainingSetThatDoesNotMatchTheFlagsIsRefused) {
 }
 
 TEST(AssetOptions, TrainingSetDefaultsAreTheShippedModelsSets) {
-  AssetOptions o;
-  EXPECT_EQ(o.TrainEpisodes("pusht"), 2000);
+  AssetOptions o;  // ShippedDataSets: PushT's v2 models, Cube's v1 models
+  EXPECT_EQ(o.TrainEpisodes("pusht"), 8500);
   EXPECT_EQ(o.TrainEpisodes("cube"), 1000);
+  EXPECT_EQ(o.TrainRecipe("pusht"), "v2");
+  EXPECT_EQ(o.EvalRecipe("pusht"), "v2");
+  EXPECT_EQ(o.TrainRecipe("cube"), "v1");
+  EXPECT_EQ(o.EvalRecipe("cube"), "v1");
   o.train_episodes = 7;
+  o.eval_recipe = "v2";
   EXPECT_EQ(o.TrainEpisodes("cube"), 7);
+  EXPECT_EQ(o.EvalRecipe("cube"), "v2");
+  EXPECT_EQ(ShippedDataSets("pusht").CollectCommand("pusht", true, "data/pusht-train.h5"),
+            "prism collect --task pusht --episodes 8500 --seed 0 --recipe v2 --out data/pusht-train.h5");
 }
 
 }  // namespace
