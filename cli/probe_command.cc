@@ -12,7 +12,7 @@ struct ProbeArgs {
   std::string task, method = "cem", models, data, planner_json, task_options_json;
   int k = 300, pairs = 50;
   uint64_t seed = 0;
-  bool json = false, quiet = false;
+  bool json = false, quiet = false, compare_bf16 = false;
 };
 
 int Fail(const std::string& msg, int code = 2) {
@@ -31,6 +31,7 @@ int RunProbe(const ProbeArgs& a) {
   o.seed = a.seed;
   o.pairs = a.pairs;
   o.progress = !a.quiet;
+  o.compare_bf16 = a.compare_bf16;
   const std::string data_path = a.data.empty() ? "data/" + a.task + "-eval.h5" : a.data;
   auto data = EpisodeDataset::Open(data_path);
   if (!data.ok()) return Fail(data.status().message(), 1);
@@ -66,6 +67,13 @@ int RunProbe(const ProbeArgs& a) {
   std::printf("  reality        the frame the plan really reaches: cost / start cost, median %.3f (the model promised the plan's cost);\n"
               "                 the plan ends farther from the goal than it started in %.0f%% of pairs\n",
               r->plan_reached_cost_ratio_median, 100 * r->plan_farther_than_start);
+  if (r->bf16) {
+    const PrecisionAgreement& g = *r->bf16;
+    std::printf("  precision      %s rollouts rank the plan call's candidates (%d rankings): Spearman median %.4f, p05 %.4f, min %.4f;\n"
+                "                 top-%d elites shared %.1f%% (min %.1f%%), same best candidate %.1f%%\n",
+                g.precision.c_str(), g.rankings, g.spearman_median, g.spearman_p05, g.spearman_min, o.planner.topk,
+                100 * g.elite_overlap_mean, 100 * g.elite_overlap_min, 100 * g.same_best);
+  }
   std::printf("  %.1f s\n", r->seconds);
   return 0;
 }
@@ -85,6 +93,8 @@ void RegisterProbe(CLI::App& app) {
   cmd->add_option("--data", a->data, "evaluation set (default data/<task>-eval.h5)");
   cmd->add_option("--planner", a->planner_json, "planner overrides as JSON, e.g. '{\"iterations\": 10}'");
   cmd->add_option("--task-options", a->task_options_json, "simulator options as JSON (pusht: friction, clip_actions)");
+  cmd->add_flag("--compare-bf16", a->compare_bf16,
+                "also rescore every iteration's candidates with bf16 rollouts and report how their ranking agrees");
   cmd->add_flag("--json", a->json, "print JSON with per-pair records");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
   cmd->callback([a] { SetExitCode(RunProbe(*a)); });

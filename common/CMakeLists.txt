@@ -26,8 +26,12 @@ add_library(prism_planning STATIC
 target_link_libraries(prism_planning PUBLIC prism_util)
 
 # The Eigen inference engine: layers, safetensors, the world model, the prior head, model sets.
-add_library(prism_nn STATIC nn/safetensors.cc nn/layers.cc nn/layers_1d.cc nn/conditional_unet1d.cc nn/ddim_sampler.cc nn/diffusion_policy.cc nn/model_io.cc nn/world_model.cc nn/prior_head.cc nn/model_bundle.cc)
-target_link_libraries(prism_nn PUBLIC prism_planning prism_contract)
+# libxsmm (Debian's libxsmm-dev ships it static only): the plan loop's small GEMMs, nn/small_gemm.h.
+find_path(PRISM_XSMM_INCLUDE libxsmm.h REQUIRED)
+find_library(PRISM_XSMM_LIB NAMES libxsmm.a xsmm REQUIRED)
+add_library(prism_nn STATIC nn/safetensors.cc nn/layers.cc nn/small_gemm.cc nn/layers_1d.cc nn/conditional_unet1d.cc nn/ddim_sampler.cc nn/diffusion_policy.cc nn/model_io.cc nn/world_model.cc nn/prior_head.cc nn/model_bundle.cc)
+target_link_libraries(prism_nn PUBLIC prism_planning prism_contract PRIVATE ${PRISM_XSMM_LIB} ${CMAKE_DL_LIBS} rt m)
+target_include_directories(prism_nn PRIVATE ${PRISM_XSMM_INCLUDE})
 
 # Planning in a world model's latent space: the world-model cost and LatentPlanner (one plan call of any method).
 add_library(prism_latent STATIC latent/latent_planner.cc)

@@ -1,8 +1,11 @@
 #include "common/evaluation/world_model_probe.h"
 
+#include <algorithm>
 #include <chrono>
+#include <set>
 
 #include "common/latent/latent_planner.h"
+#include "common/planning/elites.h"
 #include "common/policy/latent_policy.h"
 #include "common/stats/stats.h"
 #include "common/util/progress.h"
@@ -32,10 +35,21 @@ nlohmann::json ProbePair::ToJson() const {
           {"cost_plan_reached", cost_plan_reached}};
 }
 
+nlohmann::json PrecisionAgreement::ToJson() const {
+  return {{"precision", precision},
+          {"rankings", rankings},
+          {"spearman_median", spearman_median},
+          {"spearman_p05", spearman_p05},
+          {"spearman_min", spearman_min},
+          {"elite_overlap_mean", elite_overlap_mean},
+          {"elite_overlap_min", elite_overlap_min},
+          {"same_best", same_best}};
+}
+
 nlohmann::json ProbeResult::ToJson() const {
   nlohmann::json p = nlohmann::json::array();
   for (const auto& x : pairs) p.push_back(x.ToJson());
-  return {{"spearman_mean", spearman_mean},
+  nlohmann::json j = {{"spearman_mean", spearman_mean},
           {"success_auc", success_auc},
           {"success_frames", success_frames},
           {"frames", frames},
@@ -48,6 +62,8 @@ nlohmann::json ProbeResult::ToJson() const {
           {"plan_farther_than_start", plan_farther_than_start},
           {"seconds", seconds},
           {"pairs", p}};
+  if (bf16) j["bf16"] = bf16->ToJson();
+  return j;
 }
 
 StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDataset& data, const ModelBundle& models) {
@@ -97,6 +113,8 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   std::vector<bool> pooled_success;
   double spearman_sum = 0;
   int spearman_n = 0, below = 0, exploited = 0, expert_ok = 0, plan_ok = 0, farther = 0;
+  std::vector<double> rank_rho, elite_overlap;  // compare_bf16: per (pair, iteration)
+  int same_best = 0;
   const auto t0 = std::chrono::steady_clock::now();
   ProgressBar bar("probe " + o.task + " " + std::string(MethodName(o.method)), o.pairs, o.progress);
   for (int i = 0; i < o.pairs; ++i) {
@@ -139,7 +157,24 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
 
     // One plan call, executed open loop.
     PlanCallStats ps;
-    PRISM_RETURN_IF_ERROR(planner->Plan(history, z_goal, DeriveKey({o.seed, static_cast<uint64_t>(i)}), &plan, &ps));
+    PlanTrace trace;
+    PRISM_RETURN_IF_ERROR(planner->Plan(history, z_goal, DeriveKey({o.seed, static_cast<uint64_t>(i)}), &plan, &ps,
+                                        nullptr, o.compare_bf16 ? &trace : nullptr));
+    for (size_t j = 0; j < trace.candidates.size(); ++j) {  // empty unless compare_bf16
+      wm.Rollout(history, trace.candidates[j], &roll, &final_z, Precision::kBf16);
+      const Eigen::VectorXf low = (final_z.colwise() - z_goal).colwise().squaredNorm().transpose();
+      const Eigen::VectorXf& ref = trace.costs[j];
+      std::vector<double> a32(ref.data(), ref.data() + ref.size()), a16(low.data(), low.data() + low.size());
+      rank_rho.push_back(SpearmanCorrelation(a32, a16).value_or(0.0));
+      std::vector<int> e32, e16;
+      SelectLowest(ref, o.planner.topk, &e32);
+      SelectLowest(low, o.planner.topk, &e16);
+      const std::set<int> s32(e32.begin(), e32.end());
+      int shared = 0;
+      for (int c : e16) shared += s32.count(c);
+      elite_overlap.push_back(static_cast<double>(shared) / static_cast<double>(e32.size()));
+      same_best += e32[0] == e16[0];
+    }
     wm.Rollout(history, plan, &roll, &final_z);  // the returned mean's cost (best_cost may be another candidate's)
     p.cost_plan = (final_z.col(0) - z_goal).squaredNorm();
     Eigen::MatrixXf raw = Eigen::Map<const Eigen::MatrixXf>(plan.data(), a, steps);
@@ -176,6 +211,24 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   r.plan_farther_than_start = farther / n;
   r.expert_success_rate = expert_ok / n;
   r.plan_success_rate = plan_ok / n;
+  if (o.compare_bf16) {
+    PrecisionAgreement g;
+    g.precision = PrecisionName(wm.RolloutPrecision(Precision::kBf16));
+    g.rankings = static_cast<int>(rank_rho.size());
+    if (!rank_rho.empty()) {
+      std::vector<double> sorted = rank_rho;
+      std::sort(sorted.begin(), sorted.end());
+      g.spearman_median = Median(rank_rho);
+      g.spearman_p05 = sorted[static_cast<size_t>(0.05 * static_cast<double>(sorted.size() - 1))];
+      g.spearman_min = sorted.front();
+      double sum = 0;
+      for (double v : elite_overlap) sum += v;
+      g.elite_overlap_mean = sum / static_cast<double>(elite_overlap.size());
+      g.elite_overlap_min = *std::min_element(elite_overlap.begin(), elite_overlap.end());
+      g.same_best = static_cast<double>(same_best) / static_cast<double>(rank_rho.size());
+    }
+    r.bf16 = g;
+  }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

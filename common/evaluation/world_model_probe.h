@@ -21,6 +21,8 @@
 // search, is wrong there. One plan call per pair (the evaluation makes two).
 #pragma once
 
+#include <optional>
+
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -42,6 +44,22 @@ struct ProbeOptions {
   uint64_t seed = 0;  // picks the pairs (the same as prism eval's seed) and the planner's noise
   int pairs = 50;
   bool progress = false;
+  // Also rescore every iteration's candidates of each pair's plan call with bf16 rollouts and compare
+  // their ranking with the plan call's own costs (ProbeResult::bf16): the evidence for the bf16
+  // precision option (small_gemm.h). Needs a CPU with AVX512-BF16 (else the result says fp32 ran).
+  bool compare_bf16 = false;
+};
+
+// How bf16 rollouts rank the plan call's candidates against the planner's own precision, over every
+// (pair, iteration): the Spearman correlation of the two cost vectors, the share of the top-k elites
+// (planner.topk) both select, and how often both pick the same best candidate.
+struct PrecisionAgreement {
+  std::string precision;       // what the comparison rollouts ran at: "bf16", or "fp32" where the CPU lacks it
+  int rankings = 0;            // (pair, iteration) cost vectors compared
+  double spearman_median = 0, spearman_p05 = 0, spearman_min = 0;
+  double elite_overlap_mean = 0, elite_overlap_min = 0;
+  double same_best = 0;        // fraction of rankings with the same lowest-cost candidate
+  nlohmann::json ToJson() const;
 };
 
 struct ProbePair {
@@ -68,6 +86,7 @@ struct ProbeResult {
   double exploited = 0;                // fraction: plan cheaper than the expert, plan fails, expert succeeds
   double plan_reached_cost_ratio_median = 0;  // median of cost_plan_reached / cost_start (cf. the expert's ratio)
   double plan_farther_than_start = 0;  // fraction of pairs where the plan ends farther from the goal than it started
+  std::optional<PrecisionAgreement> bf16;  // with ProbeOptions::compare_bf16
   double seconds = 0;
   nlohmann::json ToJson() const;
 };

@@ -7,6 +7,24 @@
 
 namespace prism {
 namespace {
+
+// Forwards to the world-model cost and keeps what it was asked and what it answered.
+class RecordingCost final : public CostFunction {
+ public:
+  RecordingCost(CostFunction* inner, PlanTrace* trace) : inner_(inner), trace_(trace) {}
+  void Evaluate(const Eigen::Ref<const Eigen::MatrixXf>& candidates, Eigen::Ref<Eigen::VectorXf> costs) override {
+    inner_->Evaluate(candidates, costs);
+    trace_->candidates.emplace_back(candidates);
+    trace_->costs.emplace_back(costs);
+  }
+
+ private:
+  CostFunction* inner_;
+  PlanTrace* trace_;
+};
+
+}  // namespace
+namespace {
 double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -16,7 +34,7 @@ LatentPlanner::LatentPlanner(Method method, const PlannerConfig& config, const W
                              const PriorHead* prior)
     : method_(method), config_(config), model_(model), prior_(prior),
       plan_size_(config.PlanSize(model->config().action_dim)),
-      planner_(MakePlanner(MethodOptimizer(method), config)), cost_(model) {}
+      planner_(MakePlanner(MethodOptimizer(method), config)), cost_(model, config.precision) {}
 
 StatusOr<std::unique_ptr<LatentPlanner>> LatentPlanner::Create(Method method, const PlannerConfig& config,
                                                                const WorldModel* model, const PriorHead* prior) {
@@ -57,7 +75,7 @@ Status LatentPlanner::SetActionBox(const Eigen::VectorXf& low, const Eigen::Vect
 
 Status LatentPlanner::Plan(const Eigen::Ref<const Eigen::VectorXf>& history,
                            const Eigen::Ref<const Eigen::VectorXf>& goal, uint64_t key, Eigen::VectorXf* plan,
-                           PlanCallStats* stats, const Eigen::VectorXf* default_mean) {
+                           PlanCallStats* stats, const Eigen::VectorXf* default_mean, PlanTrace* trace) {
   const auto t0 = std::chrono::steady_clock::now();
   const int d = model_->embed_dim();
   if (history.size() != static_cast<Eigen::Index>(model_->config().history) * d || goal.size() != d)
@@ -75,7 +93,15 @@ Status LatentPlanner::Plan(const Eigen::Ref<const Eigen::VectorXf>& history,
                                              default_mean));
   if (stats) stats->prior_ms = MsSince(t0);
   cost_.Bind(history, goal);
-  planner_->Plan(init_, key, cost_, &result_);
+  if (trace != nullptr) {
+    trace->init = init_;
+    trace->candidates.clear();
+    trace->costs.clear();
+    RecordingCost recording(&cost_, trace);
+    planner_->Plan(init_, key, recording, &result_);
+  } else {
+    planner_->Plan(init_, key, cost_, &result_);
+  }
   *plan = result_.plan;
   if (stats) {
     stats->plan_ms = MsSince(t0);

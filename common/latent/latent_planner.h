@@ -9,6 +9,7 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "common/nn/prior_head.h"
 #include "common/nn/world_model.h"
@@ -25,6 +26,15 @@ struct PlanCallStats {
   float best_cost = 0;
 };
 
+// What one plan call saw, for checking another implementation against this one
+// (bench/torch/plan_call.py --check): the initial distribution and, per iteration, the K
+// candidates and their costs. Costs nothing when not asked for.
+struct PlanTrace {
+  DiagonalGaussian init;
+  std::vector<Eigen::MatrixXf> candidates;  // per iteration: (H*B*A) x K, column 0 the current mean
+  std::vector<Eigen::VectorXf> costs;       // per iteration: K
+};
+
 class LatentPlanner {
  public:
   // prior may be null only for methods that do not use one.
@@ -35,9 +45,10 @@ class LatentPlanner {
   // `key` carries all randomness (derive it from seed, episode and call index).
   // Writes H*B*A normalised actions into *plan. `default_mean` (H*B*A values, null: 0) is the
   // planner's default mean mu_pi (prior_fusion.h), the reference's warm start across calls.
+  // `trace` (null: none) records the call (PlanTrace).
   Status Plan(const Eigen::Ref<const Eigen::VectorXf>& history, const Eigen::Ref<const Eigen::VectorXf>& goal,
               uint64_t key, Eigen::VectorXf* plan, PlanCallStats* stats = nullptr,
-              const Eigen::VectorXf* default_mean = nullptr);
+              const Eigen::VectorXf* default_mean = nullptr, PlanTrace* trace = nullptr);
 
   // The task's action box in normalised space (A values each, low < high). With
   // config.clip_actions every candidate is clamped into it (tiled over H*B);

@@ -11,19 +11,22 @@ namespace prism {
 
 class WorldModelCost final : public CostFunction {
  public:
-  explicit WorldModelCost(const WorldModel* model) : model_(model) {}
+  // precision: the rollout GEMMs' (world_model.h; fp32 unless the planner config asks for bf16).
+  explicit WorldModelCost(const WorldModel* model, Precision precision = Precision::kFp32)
+      : model_(model), precision_(precision) {}
   // history: history * D values (oldest first); goal: D values.
   void Bind(const Eigen::Ref<const Eigen::VectorXf>& history, const Eigen::Ref<const Eigen::VectorXf>& goal) {
     history_ = history;
     goal_ = goal;
   }
   void Evaluate(const Eigen::Ref<const Eigen::MatrixXf>& candidates, Eigen::Ref<Eigen::VectorXf> costs) override {
-    model_->Rollout(history_, candidates, &ws_, &final_);
+    model_->Rollout(history_, candidates, &ws_, &final_, precision_);
     costs = (final_.colwise() - goal_).colwise().squaredNorm().transpose();
   }
 
  private:
   const WorldModel* model_;
+  Precision precision_;
   Eigen::VectorXf history_, goal_;
   RolloutWorkspace ws_;
   Eigen::MatrixXf final_;

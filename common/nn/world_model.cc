@@ -131,17 +131,26 @@ std::vector<ParamRef> WorldModel::Params() {
 
 int64_t WorldModel::num_params() const { return CountParams(const_cast<WorldModel*>(this)->Params()); }
 
-void WorldModel::SplitFirstLayer() {
+void WorldModel::PrepareRolloutKernels() {
   const int hist = config_.history * config_.embed_dim;
   first_hist_ = pred_fc_[0].weight.leftCols(hist);
   first_act_ = pred_fc_[0].weight.rightCols(config_.action_embed);
+  act_in_k_ = GemmWeight(act_in_.weight);
+  act_out_k_ = GemmWeight(act_out_.weight);
+  first_hist_fresh_k_.clear();
+  for (int n = 1; n <= config_.history; ++n)
+    first_hist_fresh_k_.emplace_back(RowMatrixXf(first_hist_.rightCols(n * config_.embed_dim)));
+  first_act_k_ = GemmWeight(first_act_);
+  pred_fc_k_.clear();
+  for (size_t l = 1; l < pred_fc_.size(); ++l) pred_fc_k_.emplace_back(pred_fc_[l].weight);
+  pred_out_k_ = GemmWeight(pred_out_.weight);
 }
 
 StatusOr<WorldModel> WorldModel::Random(const WorldModelConfig& config, uint64_t seed) {
   PRISM_RETURN_IF_ERROR(config.Validate());
   WorldModel m(config);
   RandomInitParams(m.Params(), seed);
-  m.SplitFirstLayer();
+  m.PrepareRolloutKernels();
   return m;
 }
 
@@ -152,7 +161,7 @@ StatusOr<WorldModel> WorldModel::Load(const std::string& path) {
   if (!config.ok()) return config.status().WithContext("'" + path + "'");
   WorldModel m(*config);
   PRISM_RETURN_IF_ERROR(LoadParams(file, m.Params()));
-  m.SplitFirstLayer();
+  m.PrepareRolloutKernels();
   if (file.metadata().count("scaler")) {
     PRISM_ASSIGN_OR_RETURN(nlohmann::json sj, MetadataJson(file, "scaler"));
     auto scaler = ActionScaler::FromJson(sj);
@@ -211,67 +220,79 @@ Status WorldModel::Encode(const Image& image, EncoderWorkspace* ws, Eigen::Vecto
 
 void WorldModel::Rollout(const Eigen::Ref<const Eigen::VectorXf>& history,
                          const Eigen::Ref<const Eigen::MatrixXf>& candidates, RolloutWorkspace* ws,
-                         Eigen::MatrixXf* final_z) const {
+                         Eigen::MatrixXf* final_z, Precision precision) const {
   const Eigen::Index d = config_.embed_dim, hist = config_.history, ph = config_.predictor_hidden;
   const Eigen::Index block = static_cast<Eigen::Index>(config_.action_block) * config_.action_dim;
   const Eigen::Index k = candidates.cols();
   const Eigen::Index horizon = candidates.rows() / block;
   const Eigen::Index steps = k * horizon;
+  GemmScratch* scratch = &ws->gemm;
 
   // Action encoder over every (candidate, step) block at once: the (H*B*A x K) batch
   // is, in memory, a (B*A x K*H) matrix whose column k*H + h is block h of candidate k.
   Eigen::Map<const Eigen::MatrixXf, 0, Eigen::OuterStride<>> blocks(candidates.data(), block, steps,
                                                                      Eigen::OuterStride<>(block));
   ws->action_hidden.resize(act_in_.out(), steps);
-  act_in_.Forward(blocks, ws->action_hidden);
+  act_in_k_.Multiply(blocks, ws->action_hidden, /*accumulate=*/false);
+  ws->action_hidden.colwise() += act_in_.bias;
   SiluInPlace(ws->action_hidden);
   ws->action_embed.resize(act_out_.out(), steps);
-  act_out_.Forward(ws->action_hidden, ws->action_embed);
+  act_out_k_.Multiply(ws->action_hidden, ws->action_embed, false);
+  ws->action_embed.colwise() += act_out_.bias;
   // The action half of the first predictor layer, for all steps in one GEMM.
   ws->action_proj.resize(ph, steps);
-  ws->action_proj.noalias() = first_act_ * ws->action_embed;
+  first_act_k_.Multiply(ws->action_embed, ws->action_proj, false, precision, scratch);
 
-  ws->trajectory.resize((hist + horizon) * d, k);
-  ws->trajectory.topRows(hist * d) = history.replicate(1, k);
+  // Trajectory slots: 0..hist-1 the history (only slot hist-1, z_t, is stored: the residual base of
+  // step 0), hist + s the prediction of step s.
+  Eigen::MatrixXf& traj = ws->trajectory;
+  traj.resize((hist + horizon) * d, k);
+  traj.middleRows((hist - 1) * d, d) = history.tail(d).replicate(1, k);
   ws->h0.resize(ph, k);
   ws->h1.resize(ph, k);
-  ws->delta.resize(d, k);
   ws->first_step.resize(ph);
   const Eigen::VectorXf& b0 = pred_fc_[0].bias;
   for (Eigen::Index s = 0; s < horizon; ++s) {
     Eigen::Map<const Eigen::MatrixXf, 0, Eigen::OuterStride<>> act(ws->action_proj.data() + s * ph, ph, k,
                                                                     Eigen::OuterStride<>(ph * horizon));
-    if (s == 0) {
-      // Every candidate starts from the same history: one matrix-vector product.
-      ws->first_step.noalias() = first_hist_ * history;
-      ws->first_step += b0;
+    // The first layer reads the window of slots s .. s+hist-1. Its history slots are the same for every
+    // candidate: their term is one matrix-vector product; only the `fresh` predicted slots need a GEMM.
+    const Eigen::Index fresh = std::min(s, hist), shared = hist - fresh;
+    if (shared > 0) {
+      ws->first_step.noalias() = first_hist_.leftCols(shared * d) * history.segment(s * d, shared * d);
       ws->h0 = act.colwise() + ws->first_step;
-      pred_norm_[0].ForwardInPlace(ws->h0);
-      GeluInPlace(ws->h0);
     } else {
-      ws->h0.noalias() = first_hist_ * ws->trajectory.middleRows(s * d, hist * d);
-      ws->h0 += act;
-      BiasLayerNormGeluInPlace(b0, pred_norm_[0], ws->h0);
+      ws->h0 = act;
     }
+    if (fresh > 0)
+      first_hist_fresh_k_[fresh - 1].Multiply(traj.data() + (s + shared) * d, traj.rows(), k, ws->h0.data(), ph,
+                                              /*accumulate=*/true, precision, scratch);
+    BiasLayerNormGeluInPlace(b0, pred_norm_[0], ws->h0);
     Eigen::MatrixXf* cur = &ws->h0;
     Eigen::MatrixXf* nxt = &ws->h1;
     for (size_t l = 1; l < pred_fc_.size(); ++l) {
-      nxt->noalias() = pred_fc_[l].weight * (*cur);
+      pred_fc_k_[l - 1].Multiply(*cur, *nxt, false, precision, scratch);
       BiasLayerNormGeluInPlace(pred_fc_[l].bias, pred_norm_[l], *nxt);
       std::swap(cur, nxt);
     }
-    pred_out_.Forward(*cur, ws->delta);
-    ws->trajectory.middleRows((hist + s) * d, d) = ws->trajectory.middleRows((hist + s - 1) * d, d) + ws->delta;
+    // z_{s+1} = z_s + b_out + W_out h: the residual and bias first, the GEMM accumulates onto them.
+    traj.middleRows((hist + s) * d, d) = traj.middleRows((hist + s - 1) * d, d).colwise() + pred_out_.bias;
+    pred_out_k_.Multiply(cur->data(), ph, k, traj.data() + (hist + s) * d, traj.rows(), true, precision, scratch);
   }
-  *final_z = ws->trajectory.bottomRows(d);
+  *final_z = traj.bottomRows(d);
 }
 
 int64_t WorldModel::RolloutFlops(int samples, int horizon) const {
   const int64_t steps = static_cast<int64_t>(samples) * horizon;
   int64_t f = steps * (act_in_.flops_per_sample() + act_out_.flops_per_sample());
   f += steps * 2ll * first_act_.rows() * first_act_.cols();
-  f += 2ll * first_hist_.rows() * first_hist_.cols();                              // step 0: shared
-  f += static_cast<int64_t>(samples) * (horizon - 1) * 2ll * first_hist_.rows() * first_hist_.cols();
+  // The first layer's history term: a matrix-vector product over the shared history slots, a GEMM
+  // over the fresh (predicted) ones (Rollout).
+  const int64_t hist = config_.history, slot = 2ll * first_hist_.rows() * config_.embed_dim;
+  for (int64_t s = 0; s < horizon; ++s) {
+    const int64_t fresh = std::min(s, hist);
+    f += (hist - fresh) * slot + static_cast<int64_t>(samples) * fresh * slot;
+  }
   for (size_t l = 1; l < pred_fc_.size(); ++l) f += steps * pred_fc_[l].flops_per_sample();
   f += steps * pred_out_.flops_per_sample();
   return f;

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "common/nn/layers.h"
+#include "common/nn/small_gemm.h"
 #include "common/planning/action_scaler.h"
 #include "common/util/image.h"
 #include "common/util/status.h"
@@ -56,8 +57,8 @@ struct RolloutWorkspace {
   Eigen::MatrixXf action_hidden, action_embed, action_proj;  // per (candidate, step) column
   Eigen::MatrixXf trajectory;  // ((history + H) * D) x K: slot j = rows [j*D, (j+1)*D)
   Eigen::MatrixXf h0, h1;      // predictor activations (hidden x K)
-  Eigen::MatrixXf delta;       // D x K
   Eigen::VectorXf first_step;  // hidden: the history term of step 0, shared by all candidates
+  GemmScratch gemm;            // bf16 rollouts: activations rounded for the GEMMs
 };
 
 struct EncoderWorkspace {
@@ -83,9 +84,13 @@ class WorldModel {
 
   // Rolls K candidates forward H = candidates.rows() / (B*A) blocks from the
   // history (h*D values, oldest first) and writes each final embedding into
-  // final_z (D x K, resized).
+  // final_z (D x K, resized). The predictor's GEMMs (and the action half of its first layer) run at
+  // `precision` where the CPU has it (small_gemm.h; RolloutPrecision says what ran); the action
+  // encoder, LayerNorm, GELU and the residual sums are always fp32.
   void Rollout(const Eigen::Ref<const Eigen::VectorXf>& history, const Eigen::Ref<const Eigen::MatrixXf>& candidates,
-               RolloutWorkspace* ws, Eigen::MatrixXf* final_z) const;
+               RolloutWorkspace* ws, Eigen::MatrixXf* final_z, Precision precision = Precision::kFp32) const;
+  // The precision a rollout asked for `requested` runs at on this CPU and GEMM backend.
+  Precision RolloutPrecision(Precision requested) const { return pred_out_k_.EffectivePrecision(requested); }
 
   // Multiply-add FLOPs (2 per MAC) of the GEMMs in one Rollout / one Encode.
   int64_t RolloutFlops(int samples, int horizon) const;
@@ -99,7 +104,9 @@ class WorldModel {
 
  private:
   explicit WorldModel(const WorldModelConfig& config);
-  void SplitFirstLayer();  // caches the history / action column blocks of the first predictor layer
+  // Splits the first predictor layer into its [history | action] column blocks and prepares every
+  // rollout weight for small_gemm.h; called once the weights are final (Load, Random).
+  void PrepareRolloutKernels();
 
   WorldModelConfig config_;
   std::vector<Conv2d> convs_;
@@ -113,6 +120,10 @@ class WorldModel {
   std::vector<LayerNorm> pred_norm_;
   Linear pred_out_;
   RowMatrixXf first_hist_, first_act_;  // pred_fc_[0].weight split into [history | action] columns
+  GemmWeight act_in_k_, act_out_k_, first_act_k_, pred_out_k_;
+  // first_hist_fresh_k_[n-1]: the columns of first_hist_ that read the last n history slots
+  std::vector<GemmWeight> first_hist_fresh_k_;
+  std::vector<GemmWeight> pred_fc_k_;  // layers 1.. of the predictor
   std::optional<ActionScaler> scaler_;
 };
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "common/nn/prior_head.h"
+#include "common/nn/safetensors.h"
 #include "common/nn/world_model.h"
 #include "common/perf/flops_probe.h"
 #include "common/latent/latent_planner.h"
@@ -28,29 +29,42 @@ Image RandomImage(int size, uint64_t key) {
   return img;
 }
 
+struct BenchModels {
+  std::optional<WorldModel> wm;
+  std::optional<PriorHead> prior;
+};
+
+// The models of a benchmark: loaded from options.models_dir, or random at the task's default sizes.
+StatusOr<BenchModels> MakeBenchModels(const PlanBenchOptions& o) {
+  BenchModels m;
+  if (!o.models_dir.empty()) {
+    PRISM_ASSIGN_OR_RETURN(m.wm, WorldModel::Load(o.models_dir + "/wm.safetensors"));
+    if (MethodUsesPrior(o.method)) { PRISM_ASSIGN_OR_RETURN(m.prior, PriorHead::Load(o.models_dir + "/prior.safetensors")); }
+    return m;
+  }
+  PRISM_ASSIGN_OR_RETURN(WorldModelConfig base, WorldModelConfig::ForTask(o.task_dims));
+  base.action_block = o.planner.action_block;
+  nlohmann::json merged = base.ToJson();
+  merged.merge_patch(o.wm_overrides);
+  PRISM_ASSIGN_OR_RETURN(WorldModelConfig wc, WorldModelConfig::FromJson(merged));
+  PRISM_ASSIGN_OR_RETURN(m.wm, WorldModel::Random(wc, o.seed));
+  PriorHeadConfig pc;
+  pc.embed_dim = wc.embed_dim;
+  pc.horizon = o.planner.horizon;
+  pc.action_block = wc.action_block;
+  pc.action_dim = wc.action_dim;
+  PRISM_ASSIGN_OR_RETURN(m.prior, PriorHead::Random(pc, o.seed + 1));
+  return m;
+}
+
 }  // namespace
 
 StatusOr<nlohmann::json> RunPlanBench(const PlanBenchOptions& o) {
   if (o.calls < 1) return InvalidArgument("bench: --calls must be >= 1");
-  std::optional<WorldModel> wm;
-  std::optional<PriorHead> prior;
-  if (!o.models_dir.empty()) {
-    PRISM_ASSIGN_OR_RETURN(wm, WorldModel::Load(o.models_dir + "/wm.safetensors"));
-    if (MethodUsesPrior(o.method)) { PRISM_ASSIGN_OR_RETURN(prior, PriorHead::Load(o.models_dir + "/prior.safetensors")); }
-  } else {
-    PRISM_ASSIGN_OR_RETURN(WorldModelConfig base, WorldModelConfig::ForTask(o.task_dims));
-    base.action_block = o.planner.action_block;
-    nlohmann::json merged = base.ToJson();
-    merged.merge_patch(o.wm_overrides);
-    PRISM_ASSIGN_OR_RETURN(WorldModelConfig wc, WorldModelConfig::FromJson(merged));
-    PRISM_ASSIGN_OR_RETURN(wm, WorldModel::Random(wc, o.seed));
-    PriorHeadConfig pc;
-    pc.embed_dim = wc.embed_dim;
-    pc.horizon = o.planner.horizon;
-    pc.action_block = wc.action_block;
-    pc.action_dim = wc.action_dim;
-    PRISM_ASSIGN_OR_RETURN(prior, PriorHead::Random(pc, o.seed + 1));
-  }
+  PRISM_ASSIGN_OR_RETURN(BenchModels models, MakeBenchModels(o));
+  std::optional<WorldModel>& wm = models.wm;
+  std::optional<PriorHead>& prior = models.prior;
+  SetGemmBackend(o.gemm);
   PRISM_ASSIGN_OR_RETURN(auto planner, LatentPlanner::Create(o.method, o.planner, &*wm, prior ? &*prior : nullptr));
 
   const WorldModelConfig& wc = wm->config();
@@ -92,6 +106,9 @@ StatusOr<nlohmann::json> RunPlanBench(const PlanBenchOptions& o) {
   j["B"] = pc.action_block;
   j["A"] = wc.action_dim;
   j["threads"] = 1;
+  j["gemm_backend"] = GemmBackendName(o.gemm);
+  j["precision_requested"] = PrecisionName(pc.precision);
+  j["precision"] = PrecisionName(wm->RolloutPrecision(pc.precision));
   j["calls"] = o.calls;
   j["ms_per_plan_median"] = median;
   j["ms_per_plan_p90"] = Percentile(total_ms, 0.9);
@@ -107,6 +124,59 @@ StatusOr<nlohmann::json> RunPlanBench(const PlanBenchOptions& o) {
   j["world_model_config"] = wc.ToJson();
   j["git_commit"] = PRISM_GIT_COMMIT;
   return j;
+}
+
+Status WritePlanTrace(const PlanBenchOptions& o, const std::string& out_path) {
+  if (o.method == Method::kBc) return InvalidArgument("bench trace: bc makes no plan iterations to trace");
+  PRISM_ASSIGN_OR_RETURN(BenchModels models, MakeBenchModels(o));
+  const WorldModel& wm = *models.wm;
+  SetGemmBackend(o.gemm);
+  PRISM_ASSIGN_OR_RETURN(auto planner,
+                         LatentPlanner::Create(o.method, o.planner, &wm, models.prior ? &*models.prior : nullptr));
+  const WorldModelConfig& wc = wm.config();
+  const int d = wc.embed_dim;
+  EncoderWorkspace enc_ws;
+  Eigen::VectorXf z, z_goal, plan, history(static_cast<Eigen::Index>(wc.history) * d);
+  const Image goal_image = RandomImage(wc.image_size, DeriveKey({o.seed, 99}));
+  const Image obs = RandomImage(wc.image_size, DeriveKey({o.seed, 0}));
+  PRISM_RETURN_IF_ERROR(wm.Encode(goal_image, &enc_ws, &z_goal));
+  PRISM_RETURN_IF_ERROR(wm.Encode(obs, &enc_ws, &z));
+  for (int h = 0; h < wc.history; ++h) history.segment(static_cast<Eigen::Index>(h) * d, d) = z;
+  const uint64_t key = DeriveKey({o.seed, 7, 0});
+  PlanTrace trace;
+  PRISM_RETURN_IF_ERROR(planner->Plan(history, z_goal, key, &plan, nullptr, nullptr, &trace));
+
+  const int64_t j = static_cast<int64_t>(trace.costs.size()), k = o.planner.samples, n = plan.size();
+  std::vector<float> obs_f(obs.rgb.begin(), obs.rgb.end()), goal_f(goal_image.rgb.begin(), goal_image.rgb.end());
+  std::vector<float> cands, costs;
+  cands.reserve(static_cast<size_t>(j * k * n));
+  costs.reserve(static_cast<size_t>(j * k));
+  for (int64_t i = 0; i < j; ++i) {
+    cands.insert(cands.end(), trace.candidates[i].data(), trace.candidates[i].data() + k * n);  // column-major (N, K)
+    costs.insert(costs.end(), trace.costs[i].data(), trace.costs[i].data() + k);
+  }
+  const int64_t p = wc.image_size;
+  const std::vector<TensorToWrite> tensors = {
+      {"obs", {p, p, 3}, obs_f.data()},
+      {"goal_image", {p, p, 3}, goal_f.data()},
+      {"history", {history.size()}, history.data()},
+      {"goal", {z_goal.size()}, z_goal.data()},
+      {"init_mean", {n}, trace.init.mean.data()},
+      {"init_std", {n}, trace.init.stddev.data()},
+      {"candidates", {j, k, n}, cands.data()},
+      {"costs", {j, k}, costs.data()},
+      {"plan", {n}, plan.data()},
+  };
+  nlohmann::json meta = {{"method", MethodName(o.method)},
+                         {"K", k},
+                         {"J", j},
+                         {"key", std::to_string(key)},
+                         {"gemm_backend", GemmBackendName(o.gemm)},
+                         {"precision", PrecisionName(wm.RolloutPrecision(o.planner.precision))},
+                         {"planner", o.planner.ToJson()},
+                         {"world_model_config", wc.ToJson()},
+                         {"models", o.models_dir}};
+  return WriteSafetensors(out_path, tensors, {{"format", "prism-plan-trace-v1"}, {"trace", meta.dump()}});
 }
 
 }  // namespace prism

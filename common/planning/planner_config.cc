@@ -59,10 +59,14 @@ Status PlannerConfig::ApplyJson(const nlohmann::json& j) {
     else if (key == "prior_scale") s = ReadField(j, key, &c.prior_scale);
     else if (key == "receding_horizon") s = ReadField(j, key, &c.receding_horizon);
     else if (key == "clip_actions") s = ReadField(j, key, &c.clip_actions);
-    else
+    else if (key == "precision") {
+      const auto& v = j.at(key);
+      if (!v.is_string() || !ParsePrecision(v.get<std::string>(), &c.precision))
+        return InvalidArgument("planner.precision must be \"fp32\" or \"bf16\", got " + v.dump());
+    } else
       return InvalidArgument("unknown planner field '" + key +
                              "' (known: iterations, horizon, action_block, samples, temperature, topk, "
-                             "sigma_pi, sigma_floor, prior_scale, receding_horizon, clip_actions)");
+                             "sigma_pi, sigma_floor, prior_scale, receding_horizon, clip_actions, precision)");
     PRISM_RETURN_IF_ERROR(s);
   }
   PRISM_RETURN_IF_ERROR(c.Validate());
@@ -71,10 +75,12 @@ Status PlannerConfig::ApplyJson(const nlohmann::json& j) {
 }
 
 nlohmann::json PlannerConfig::ToJson() const {
-  return {{"iterations", iterations},   {"horizon", horizon},         {"action_block", action_block},
+  nlohmann::json j = {{"iterations", iterations},   {"horizon", horizon},         {"action_block", action_block},
           {"samples", samples},         {"temperature", temperature}, {"topk", topk},
           {"sigma_pi", sigma_pi},       {"sigma_floor", sigma_floor}, {"prior_scale", prior_scale},
           {"receding_horizon", receding_horizon}, {"clip_actions", clip_actions}};
+  if (precision != Precision::kFp32) j["precision"] = PrecisionName(precision);
+  return j;
 }
 
 }  // namespace prism

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "common/util/precision.h"
 #include "common/util/status.h"
 
 namespace prism {
@@ -29,6 +30,11 @@ struct PlannerConfig {
   // Takes effect where the caller knows the task (eval, probe, workers), not in
   // `prism bench plan`, whose random models have no action scaler.
   bool clip_actions = false;
+  // The world-model rollout's GEMM precision ("fp32" | "bf16", common/nn/small_gemm.h). bf16 runs
+  // only where the CPU has AVX512-BF16 and falls back to fp32 elsewhere (plan-call stats and
+  // `prism bench plan` report what ran). Written by ToJson only when not fp32, so every existing
+  // configuration keeps its JSON (and the identities built from it).
+  Precision precision = Precision::kFp32;
 
   // Set by the evaluation protocol (common/contract/eval_protocol.h), not by planner JSON: they are
   // properties of how the reference stack runs the planner, switched together by protocol mode.

@@ -19,4 +19,35 @@ for k in ["ms_per_plan_median", "ms_per_plan_p90", "gflops", "peak_gflops", "flo
 assert b["K"] == 8 and b["J"] == 2 and b["A"] == 5
 assert b["ms_per_plan_median"] > 0 and b["gflops"] > 0
 '
+for gemm in xsmm eigen; do
+  $prism bench plan --task-dims pusht --method mppi --K 4 --calls 1 --warmup 0 --no-peak --gemm $gemm \
+    --planner '{"iterations": 1, "precision": "bf16"}' --json | python3 -c '
+import json, sys
+b = json.load(sys.stdin)
+assert b["gemm_backend"] == sys.argv[1], b
+assert b["precision_requested"] == "bf16" and b["precision"] in ("bf16", "fp32"), b
+if sys.argv[1] == "eigen": assert b["precision"] == "fp32", "bf16 runs only on libxsmm"
+' $gemm
+done
+
+# prism bench trace: one plan call recorded as safetensors with the documented tensors and shapes.
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+$prism bench trace --task-dims cube --method prism_cem --K 8 --planner '{"iterations": 3}' --out "$tmp/t.safetensors" --json > /dev/null
+python3 - "$tmp/t.safetensors" <<'PY'
+import json, struct, sys
+data = open(sys.argv[1], "rb").read()
+(n,) = struct.unpack("<Q", data[:8])
+h = json.loads(data[8:8 + n])
+meta = h.pop("__metadata__")
+assert meta["format"] == "prism-plan-trace-v1", meta
+t = json.loads(meta["trace"])
+assert t["method"] == "prism_cem" and t["K"] == 8 and t["J"] == 3, t
+N = 5 * 5 * 5  # H * B * A of cube
+want = {"obs": [64, 64, 3], "goal_image": [64, 64, 3], "history": [3 * 64], "goal": [64], "init_mean": [N],
+        "init_std": [N], "candidates": [3, 8, N], "costs": [3, 8], "plan": [N]}
+assert {k: v["shape"] for k, v in h.items()} == want, h
+PY
+if $prism bench trace --method bc --out "$tmp/bc.safetensors" 2> "$tmp/err"; then echo "bc must be refused"; exit 1; fi
+grep -q "bc makes no plan iterations" "$tmp/err"
 echo ok

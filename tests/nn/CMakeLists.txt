@@ -6,6 +6,7 @@ add_executable(prism_nn_tests
   ddim_sampler_test.cc
   safetensors_test.cc
   models_test.cc
+  small_gemm_test.cc
 )
 target_link_libraries(prism_nn_tests PRIVATE prism_nn GTest::gtest_main)
 gtest_discover_tests(prism_nn_tests DISCOVERY_TIMEOUT 60)

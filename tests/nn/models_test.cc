@@ -75,6 +75,31 @@ void Perturb(std::vector<ParamRef> params) {
   }
 }
 
+TEST(WorldModel, RolloutBackendsAgreeAndBf16StaysClose) {
+  const WorldModelConfig c = *WorldModelConfig::ForTask("pusht");
+  const WorldModel wm = *WorldModel::Random(c, 4);
+  const int d = c.embed_dim, k = 64, horizon = 5;
+  Eigen::VectorXf history(c.history * d);
+  FillUniform(5, history.data(), history.size());
+  Eigen::MatrixXf cand(horizon * c.action_block * c.action_dim, k);
+  FillUniform(6, cand.data(), cand.size());
+  RolloutWorkspace ws;
+  Eigen::MatrixXf z_xsmm, z_eigen, z_bf16;
+  wm.Rollout(history, cand, &ws, &z_xsmm);
+  SetGemmBackend(GemmBackend::kEigen);
+  wm.Rollout(history, cand, &ws, &z_eigen);
+  SetGemmBackend(GemmBackend::kXsmm);
+  EXPECT_LT((z_xsmm - z_eigen).norm() / z_eigen.norm(), 1e-5f);
+  wm.Rollout(history, cand, &ws, &z_bf16, Precision::kBf16);
+  EXPECT_EQ(wm.RolloutPrecision(Precision::kBf16), CpuHasBf16() ? Precision::kBf16 : Precision::kFp32);
+  EXPECT_EQ(wm.RolloutPrecision(Precision::kFp32), Precision::kFp32);
+  const float err = (z_bf16 - z_xsmm).norm() / z_xsmm.norm();
+  EXPECT_LT(err, 2e-2f);
+  if (CpuHasBf16()) {
+    EXPECT_GT(err, 0.0f) << "a bf16 rollout must differ from fp32 somewhere";
+  }
+}
+
 TEST(WorldModel, BatchedRolloutMatchesANaivePerCandidateRollout) {
   WorldModel wm = *WorldModel::Random(SmallConfig(), 3);
   Perturb(wm.Params());

@@ -38,6 +38,25 @@ TEST(PlannerConfig, JsonOverridesApplyAndRoundTrip) {
   EXPECT_EQ(d.ToJson(), c.ToJson());
 }
 
+TEST(PlannerConfig, PrecisionParsesAndAppearsInJsonOnlyWhenNotFp32) {
+  PlannerConfig c;
+  EXPECT_EQ(c.precision, Precision::kFp32);
+  EXPECT_FALSE(c.ToJson().contains("precision")) << "fp32 configurations keep their JSON";
+  ASSERT_TRUE(c.ApplyJson(nlohmann::json::parse(R"({"precision": "bf16"})")).ok());
+  EXPECT_EQ(c.precision, Precision::kBf16);
+  EXPECT_EQ(c.ToJson().at("precision"), "bf16");
+  PlannerConfig d;
+  ASSERT_TRUE(d.ApplyJson(c.ToJson()).ok());
+  EXPECT_EQ(d.precision, Precision::kBf16);
+  ASSERT_TRUE(d.ApplyJson(nlohmann::json::parse(R"({"precision": "fp32"})")).ok());
+  EXPECT_EQ(d.precision, Precision::kFp32);
+  for (const char* bad : {R"({"precision": "fp16"})", R"({"precision": 16})"}) {
+    Status s = d.ApplyJson(nlohmann::json::parse(bad));
+    EXPECT_FALSE(s.ok()) << bad;
+    EXPECT_NE(s.message().find("planner.precision"), std::string::npos) << s.message();
+  }
+}
+
 TEST(PlannerConfig, BadOverridesAreRejectedAndLeaveConfigUnchanged) {
   PlannerConfig c;
   const nlohmann::json before = c.ToJson();

@@ -26,7 +26,7 @@ function done(summary, latency, requests)
     c = c + t:get("claimed"); e = e + t:get("empty"); o = o + t:get("other")
   end
   local secs = summary.duration / 1e6
-  io.write(string.format("LOAD claimed=%d empty=%d other=%d seconds=%.2f claims_per_s=%.0f p50_ms=%.2f p90_ms=%.2f p99_ms=%.2f max_ms=%.2f\n",
-    c, e, o, secs, c / secs, latency:percentile(50) / 1000, latency:percentile(90) / 1000,
+  io.write(string.format("LOAD claimed=%d empty=%d other=%d seconds=%.2f claims_per_s=%.0f requests_per_s=%.0f p50_ms=%.2f p90_ms=%.2f p99_ms=%.2f max_ms=%.2f\n",
+    c, e, o, secs, c / secs, (c + e + o) / secs, latency:percentile(50) / 1000, latency:percentile(90) / 1000,
     latency:percentile(99) / 1000, latency.max / 1000))
 end
