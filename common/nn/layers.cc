@@ -1,5 +1,7 @@
 #include "common/nn/layers.h"
 
+#include <unsupported/Eigen/SpecialFunctions>
+
 #include <cmath>
 #include <cstring>
 
@@ -26,23 +28,29 @@ void Linear::Params(const std::string& prefix, std::vector<ParamRef>* out) {
 
 namespace {
 
-// GELU(x) = x Phi(x) = 0.5 x (1 + erf(x / sqrt 2)), the exact erf form. Eigen 3.4's
-// erf() runs scalar here (3x slower than this), so erf comes from Abramowitz &
-// Stegun 7.1.26 (|error| < 1.5e-7), written via erfc(|u|) = q(t) exp(-u^2) so that
-// negative inputs do not cancel: GELU(x) = x (1 - q/2) for x >= 0, x q / 2 for x < 0.
+// GELU(x) = x Phi(x) = 0.5 x (1 + erf(x / sqrt 2)), the exact erf form (PyTorch's default, not the tanh
+// approximation). erf is Eigen's packet rational approximation (generic_fast_erf_float: a degree-13/8
+// rational function on [-4, 4], +-1 beyond), called on packets directly because Eigen 3.4's erf()
+// expression runs scalar on this build. |GELU error| <= 1e-6 over [-6, 6] against double precision
+// (tests/nn/layers_test.cc), about 2 float ulps of the largest inputs; it replaced an Abramowitz & Stegun
+// 7.1.26 form (exp + division, 4e-7) at half the cost (docs/performance.md).
 // Fixed-size chunks keep every element on the same vector path (no scalar tail),
 // so results never depend on buffer alignment or length.
 constexpr int kGeluChunk = 64;
-using GeluChunk = Eigen::Array<float, kGeluChunk, 1>;
 
 void GeluChunkInPlace(float* data) {
-  Eigen::Map<GeluChunk> x(data);
-  constexpr float p = 0.3275911f, a1 = 0.254829592f, a2 = -0.284496736f, a3 = 1.421413741f,
-                  a4 = -1.453152027f, a5 = 1.061405429f;
-  const GeluChunk u = (x * static_cast<float>(M_SQRT1_2)).abs();
-  const GeluChunk t = (1.0f + p * u).inverse();
-  const GeluChunk q = (t * (a1 + t * (a2 + t * (a3 + t * (a4 + t * a5))))) * (-u * u).exp();  // erfc(u)
-  x = (x >= 0.0f).select(x * (1.0f - 0.5f * q), 0.5f * x * q);
+  using Eigen::internal::padd;
+  using Eigen::internal::pmul;
+  using Eigen::internal::pset1;
+  using P = Eigen::internal::packet_traits<float>::type;
+  constexpr int kLanes = Eigen::internal::packet_traits<float>::size;
+  static_assert(kGeluChunk % kLanes == 0);
+  const P half = pset1<P>(0.5f), one = pset1<P>(1.0f), rsqrt2 = pset1<P>(static_cast<float>(M_SQRT1_2));
+  for (int i = 0; i < kGeluChunk; i += kLanes) {
+    const P x = Eigen::internal::ploadu<P>(data + i);
+    const P erf = Eigen::internal::generic_fast_erf_float(pmul(x, rsqrt2));
+    Eigen::internal::pstoreu(data + i, pmul(pmul(half, x), padd(one, erf)));
+  }
 }
 
 void GeluContiguous(float* data, Eigen::Index n) {

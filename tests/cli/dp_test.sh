@@ -8,6 +8,7 @@
 #   * a dp file next to a world model it was not trained on, a model set without dp.safetensors and dp with a
 #     K grid in a job are refused with errors that name the problem.
 set -euo pipefail
+export PYTHONPATH="$(cd "$(dirname "$0")" && pwd)${PYTHONPATH:+:$PYTHONPATH}"  # safetensors_raw.py
 prism="$1"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -30,13 +31,9 @@ fi
 grep -q "other options" "$tmp/err"
 test -s "$tmp/dp1/dp.csv" && test -s "$tmp/dp1/dp.png"
 python3 - "$tmp" <<'PY'
-import json, struct, sys
+import json, sys
 tmp = sys.argv[1]
-def tensors(path):
-    b = open(path, "rb").read()
-    n = struct.unpack("<Q", b[:8])[0]
-    h = json.loads(b[8:8 + n])
-    return {k: b[8 + n + v["data_offsets"][0]:8 + n + v["data_offsets"][1]] for k, v in h.items() if k != "__metadata__"}
+from safetensors_raw import header, tensors
 t1, t2, t3 = (tensors(f"{tmp}/dp{i}/dp.safetensors") for i in (1, 2, 3))
 assert t1.keys() == t2.keys() and all(t1[k] == t2[k] for k in t1), "train-dp is not deterministic at one thread"
 assert all(t1[k] == t3[k] for k in t1), "a resumed train-dp differs from an uninterrupted one"
@@ -46,8 +43,7 @@ assert json.load(open(f"{tmp}/dp2.json"))["latents"]["reused"] is True
 assert stop["stopped_by_time_limit"] is True and stop["steps"] == 3, stop
 assert res["steps"] == 6 and res["best_step"] == a["best_step"], res
 assert res["best_val"]["val_denoise"] == a["best_val"]["val_denoise"], (res["best_val"], a["best_val"])
-b = open(f"{tmp}/dp1/dp.safetensors", "rb").read()
-meta = json.loads(b[8:8 + struct.unpack("<Q", b[:8])[0]])["__metadata__"]
+meta = header(f"{tmp}/dp1/dp.safetensors")[1]
 assert meta["format"] == "prism-dp-v1" and json.loads(meta["config"])["execute"] == 25
 prov = json.loads(meta["provenance"])
 assert prov["select_rule"].startswith("lowest validation denoising loss") and prov["goal_offset"] == 25, prov

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # prism demo --json and prism bench plan --json print valid JSON with the documented fields.
 set -euo pipefail
+export PYTHONPATH="$(cd "$(dirname "$0")" && pwd)${PYTHONPATH:+:$PYTHONPATH}"  # safetensors_raw.py
 prism="$1"
 demo=$($prism demo --seeds 2 --json)
 echo "$demo" | python3 -c '
@@ -35,11 +36,9 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 $prism bench trace --task-dims cube --method prism_cem --K 8 --planner '{"iterations": 3}' --out "$tmp/t.safetensors" --json > /dev/null
 python3 - "$tmp/t.safetensors" <<'PY'
-import json, struct, sys
-data = open(sys.argv[1], "rb").read()
-(n,) = struct.unpack("<Q", data[:8])
-h = json.loads(data[8:8 + n])
-meta = h.pop("__metadata__")
+import json, sys
+from safetensors_raw import header
+h, meta = header(sys.argv[1])
 assert meta["format"] == "prism-plan-trace-v1", meta
 t = json.loads(meta["trace"])
 assert t["method"] == "prism_cem" and t["K"] == 8 and t["J"] == 3, t

@@ -8,6 +8,7 @@
 #   * planner-data records the planner's executed steps as a dataset whose episode count, lengths
 #     and success agree with prism eval on the same pairs and seed.
 set -euo pipefail
+export PYTHONPATH="$(cd "$(dirname "$0")" && pwd)${PYTHONPATH:+:$PYTHONPATH}"  # safetensors_raw.py
 prism="$1"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -31,13 +32,9 @@ assert st["stopped_early"] is True and len(st["epochs"]) == 1, st
 assert json.load(open(tmp + "/resumed.json"))["resumed_after_epoch"] == 1
 PY
 python3 - "$tmp" <<'PY'
-import json, struct, sys
+import json, sys
 tmp = sys.argv[1]
-def tensors(path):
-    b = open(path, "rb").read()
-    n = struct.unpack("<Q", b[:8])[0]
-    h = json.loads(b[8:8 + n])
-    return {k: b[8 + n + v["data_offsets"][0]:8 + n + v["data_offsets"][1]] for k, v in h.items() if k != "__metadata__"}
+from safetensors_raw import header, tensors
 a, b = tensors(f"{tmp}/full/wm.safetensors"), tensors(f"{tmp}/kill/wm.safetensors")
 r = json.load(open(f"{tmp}/resumed.json"))
 full = json.load(open(f"{tmp}/full.json"))
@@ -59,26 +56,22 @@ if $prism train-predictor "${s2[@]}" --out "$tmp/s2c/wm.safetensors" --windows 1
 fi
 grep -q "other options" "$tmp/err"
 python3 - "$tmp" <<'PY'
-import json, struct, sys
+import json, sys
 tmp = sys.argv[1]
-def tensors(path):
-    b = open(path, "rb").read()
-    n = struct.unpack("<Q", b[:8])[0]
-    h = json.loads(b[8:8 + n])
-    return {k: b[8 + n + v["data_offsets"][0]:8 + n + v["data_offsets"][1]] for k, v in h.items() if k != "__metadata__"}, h["__metadata__"]
-a, meta = tensors(f"{tmp}/s2a/wm.safetensors")
-b, _ = tensors(f"{tmp}/s2b/wm.safetensors")
+from safetensors_raw import header, tensors
+a, meta = tensors(f"{tmp}/s2a/wm.safetensors"), header(f"{tmp}/s2a/wm.safetensors")[1]
+b = tensors(f"{tmp}/s2b/wm.safetensors")
 assert all(a[k] == b[k] for k in a), "train-predictor is not deterministic at one thread"
 ja, jb = json.load(open(f"{tmp}/s2a.json")), json.load(open(f"{tmp}/s2b.json"))
 assert ja["sources"][0]["latents"]["reused"] is False and jb["sources"][0]["latents"]["reused"] is True
-enc, _ = tensors(f"{tmp}/full/wm.safetensors")
+enc = tensors(f"{tmp}/full/wm.safetensors")
 frozen = [k for k in enc if k.startswith(("encoder.", "projector."))]
 assert frozen and all(a[k] == enc[k] for k in frozen), "stage 2 changed the frozen encoder"
 assert any(a[k] != enc[k] for k in a if k.startswith("predictor.")), "stage 2 did not train the predictor"
 prov = json.loads(meta["provenance"])
 assert prov["stage"] == 2 and prov["windows_seen"] <= 64 and prov["select_rule"].startswith("lowest val_pred")
-c, _ = tensors(f"{tmp}/s2c/wm.safetensors")
-d, _ = tensors(f"{tmp}/s2d/wm.safetensors")
+c = tensors(f"{tmp}/s2c/wm.safetensors")
+d = tensors(f"{tmp}/s2d/wm.safetensors")
 assert all(c[k] == d[k] for k in c), "a resumed train-predictor differs from an uninterrupted one"
 jc, jd = json.load(open(f"{tmp}/s2c.json")), json.load(open(f"{tmp}/s2d.json"))
 assert jc["windows_seen"] == jd["windows_seen"] == 6400

@@ -3,6 +3,7 @@
 # recalibrate-wm's "before" validation reproduces the trainer's logged validation of the exported checkpoint
 # (so the import is exact), and train-prior trains on the result.
 set -euo pipefail
+export PYTHONPATH="$(cd "$(dirname "$0")" && pwd)${PYTHONPATH:+:$PYTHONPATH}"  # safetensors_raw.py
 prism="$1"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -16,22 +17,18 @@ $prism recalibrate-wm --wm "$tmp/a/wm.safetensors" --data "$tmp/train.h5" --out 
 $prism train-prior --task pusht --data "$tmp/train.h5" --wm "$tmp/rec.safetensors" --out "$tmp/prior.safetensors" --epochs 1 \
   --threads 1 --quiet --json > "$tmp/prior.json"
 python3 - "$tmp" <<'PY'
-import json, struct, sys
+import json, sys
 tmp = sys.argv[1]
-def tensors(path):
-    b = open(path, "rb").read()
-    n = struct.unpack("<Q", b[:8])[0]
-    h = json.loads(b[8:8 + n])
-    return {k: b[8 + n + v["data_offsets"][0]:8 + n + v["data_offsets"][1]] for k, v in h.items() if k != "__metadata__"}, h["__metadata__"]
-a, meta_a = tensors(f"{tmp}/a/wm.safetensors")
-b, _ = tensors(f"{tmp}/b/wm.safetensors")
+from safetensors_raw import header, tensors
+a, meta_a = tensors(f"{tmp}/a/wm.safetensors"), header(f"{tmp}/a/wm.safetensors")[1]
+b = tensors(f"{tmp}/b/wm.safetensors")
 assert a.keys() == b.keys() and all(a[k] == b[k] for k in a), "train-wm is not deterministic at one thread"
 run = json.load(open(f"{tmp}/a.json"))
 best = [e for e in run["epochs"] if e["epoch"] == run["best_epoch"]][0]
 rec = json.load(open(f"{tmp}/rec.json"))
 for k in ["val_pred", "val_rollout", "val_sigreg"]:
     assert abs(rec["before"][k] - best[k]) <= 1e-6 * max(1.0, abs(best[k])), (k, rec["before"][k], best[k])
-r, meta_r = tensors(f"{tmp}/rec.safetensors")
+r, meta_r = tensors(f"{tmp}/rec.safetensors"), header(f"{tmp}/rec.safetensors")[1]
 assert json.loads(meta_r["provenance"])["bn_recalibration"]["batches"] == 3
 assert meta_r["config"] == meta_a["config"] and meta_r["scaler"] == meta_a["scaler"]
 changed = [k for k in a if a[k] != r[k]]

@@ -45,6 +45,24 @@ TEST(Layers, ActivationsMatchTheirDefinitions) {
   EXPECT_NEAR(g(0, 6), 0.8413447460685429, 1e-6);  // GELU(1), exact erf form (tanh form gives 0.8411920)
 }
 
+TEST(Layers, GeluStaysWithin1e6OfTheExactErfFormOverItsRange) {
+  Eigen::MatrixXf x(1, 12001);
+  for (int i = 0; i < x.cols(); ++i) x(0, i) = -6.0f + 0.001f * static_cast<float>(i);
+  Eigen::MatrixXf g = x;
+  GeluInPlace(g);
+  double worst = 0;
+  for (int i = 0; i < x.cols(); ++i) {
+    const double v = x(0, i);
+    worst = std::max(worst, std::abs(g(0, i) - 0.5 * v * (1 + std::erf(v / std::sqrt(2.0)))));
+  }
+  EXPECT_LT(worst, 1e-6);
+  const float big[2] = {-30.0f, 30.0f};
+  Eigen::MatrixXf e = Eigen::Map<const Eigen::MatrixXf>(big, 1, 2);
+  GeluInPlace(e);
+  EXPECT_EQ(e(0, 0), 0.0f);
+  EXPECT_EQ(e(0, 1), 30.0f);
+}
+
 TEST(Layers, LayerNormNormalisesEachColumn) {
   LayerNorm ln(3);
   ln.weight << 1, 2, 1;
