@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "cli/commands.h"
+#include "cli/planner_flags.h"
 #include "train/dp_trainer.h"
 #include "train/predictor_trainer.h"
 #include "train/prior_trainer.h"
@@ -10,6 +11,16 @@
 
 namespace prism::cli {
 namespace {
+
+// `base` with the --config flag's JSON object merged on top, parsed by Config::FromJson; the error names --config.
+template <typename Config>
+StatusOr<Config> ConfigWithOverrides(nlohmann::json base, const std::string& overrides) {
+  PRISM_ASSIGN_OR_RETURN(nlohmann::json over, ParseJsonArg("--config", overrides));
+  base.merge_patch(over);
+  auto config = Config::FromJson(base);
+  if (!config.ok()) return InvalidArgument("--config: " + config.status().message());
+  return config;
+}
 
 struct TrainWmArgs {
   train::WorldModelTrainOptions o;
@@ -21,13 +32,7 @@ int RunTrainWm(TrainWmArgs a) {
   a.o.select_by_total = a.select == "total";
   auto base = WorldModelConfig::ForTask(a.task);
   if (!base.ok()) { std::cerr << "prism train-wm: " << base.status().message() << "\n"; return 2; }
-  nlohmann::json cj = base->ToJson();
-  if (!a.config_json.empty()) {
-    nlohmann::json over = nlohmann::json::parse(a.config_json, nullptr, false);
-    if (over.is_discarded() || !over.is_object()) { std::cerr << "prism train-wm: --config must be a JSON object\n"; return 2; }
-    cj.merge_patch(over);
-  }
-  auto config = WorldModelConfig::FromJson(cj);
+  auto config = ConfigWithOverrides<WorldModelConfig>(base->ToJson(), a.config_json);
   if (!config.ok()) { std::cerr << "prism train-wm: " << config.status().message() << "\n"; return 2; }
   a.o.config = *config;
   a.o.progress = !a.quiet;
@@ -84,14 +89,8 @@ struct TrainDpArgs {
 };
 
 int RunTrainDp(TrainDpArgs a) {
-  nlohmann::json cj = a.o.config.ToJson();
-  if (!a.config_json.empty()) {
-    nlohmann::json over = nlohmann::json::parse(a.config_json, nullptr, false);
-    if (over.is_discarded() || !over.is_object()) { std::cerr << "prism train-dp: --config must be a JSON object\n"; return 2; }
-    cj.merge_patch(over);
-  }
-  auto config = DiffusionPolicyConfig::FromJson(cj);
-  if (!config.ok()) { std::cerr << "prism train-dp: --config: " << config.status().message() << "\n"; return 2; }
+  auto config = ConfigWithOverrides<DiffusionPolicyConfig>(a.o.config.ToJson(), a.config_json);
+  if (!config.ok()) { std::cerr << "prism train-dp: " << config.status().message() << "\n"; return 2; }
   a.o.config = *config;
   a.o.progress = !a.quiet;
   auto r = train::TrainDiffusionPolicy(a.o);
