@@ -22,8 +22,8 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 
 
 def run_json(cmd):
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT).stdout
-    return json.loads(out.strip().splitlines()[-1] if not out.strip().startswith("{\n") else out)
+    """Runs cmd and parses its stdout, one JSON document (both `prism ... --json` and plan_call.py print one)."""
+    return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT).stdout)
 
 
 def main():
