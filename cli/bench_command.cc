@@ -32,7 +32,7 @@ bool MakePlanBenchOptions(const BenchOptions& o, const std::string& cmd, PlanBen
   PlanBenchOptions& b = *out;
   auto method = ParseMethod(o.method);
   if (!method.ok()) { std::cerr << cmd << ": " << method.status().message() << "\n"; return false; }
-  if (MethodIsOracle(*method) || *method == Method::kDp) {
+  if (MethodIsOracle(*method) || (*method == Method::kDp && cmd == "prism bench trace")) {
     std::cerr << cmd << ": " << MethodName(*method) << " does not plan over a world model; use a world-model method\n";
     return false;
   }
@@ -99,7 +99,7 @@ int RunBenchTrace(const BenchOptions& o) {
 void AddModelFlags(CLI::App* cmd, BenchOptions* o) {
   cmd->add_option("--task-dims", o->task_dims, "default model sizes of this task")->check(CLI::IsMember({"pusht", "cube"}));
   cmd->add_option("--models", o->models, "directory with wm.safetensors and prior.safetensors (default: random models)");
-  cmd->add_option("--method", o->method, "bc, mppi, mppi_warm, prism_mppi, prism_cem, cem");
+  cmd->add_option("--method", o->method, "bc, mppi, mppi_warm, prism_mppi, prism_cem, cem; for plan also dp (one action-chunk call)");
   cmd->add_option("--K", o->k, "candidates per iteration")->check(CLI::Range(1, 1 << 20));
   cmd->add_option("--planner", o->planner_json, "planner overrides as JSON, e.g. '{\"iterations\": 10}'");
   cmd->add_option("--wm-config", o->wm_json,

@@ -84,7 +84,7 @@ void RegisterEval(CLI::App& app) {
   auto a = std::make_shared<EvalArgs>();
   CLI::App* cmd = app.add_subcommand("eval", "Run evaluation episodes of one method in-process and report success");
   cmd->add_option("--task", a->task, "pusht or cube")->required();
-  cmd->add_option("--method", a->method, "bc, mppi, mppi_warm, prism_mppi, prism_cem, cem, oracle_mppi, oracle_cem");
+  cmd->add_option("--method", a->method, "bc, dp, mppi, mppi_warm, prism_mppi, prism_cem, cem, oracle_mppi, oracle_cem");
   cmd->add_option("--K", a->k, "candidates per iteration")->check(CLI::Range(1, 1 << 20));
   cmd->add_option("--seed", a->seed, "evaluation seed: picks the start/goal pairs and the planner's noise");
   cmd->add_option("--episodes", a->episodes, "episodes of this seed")->check(CLI::Range(1, 100000));

@@ -15,6 +15,7 @@
 #include "common/util/file_io.h"
 #include "common/util/progress.h"
 #include "common/util/random.h"
+#include "train/checkpoint.h"
 #include "train/episode_split.h"
 #include "train/line_plot.h"
 #include "train/schedule.h"
@@ -177,7 +178,10 @@ StatusOr<nlohmann::json> TrainDiffusionPolicy(const DpTrainOptions& o) {
                           torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay).betas({0.95, 0.999}));
   const long eval_every = o.eval_every > 0 ? o.eval_every : std::max(1L, o.steps / 20);
 
-  const std::string stem = (out_dir / fs::path(o.out).stem()).string(), ckpt = stem + ".ckpt";
+  const std::string stem = (out_dir / fs::path(o.out).stem()).string();
+  const CheckpointDir ckpt("train-dp", stem + ".ckpt");
+  const std::vector<CheckpointDir::Item> ckpt_items = {CheckpointDir::Of("model", model), CheckpointDir::Of("ema", ema),
+                                                       CheckpointDir::Of("optim", opt)};
   PRISM_RETURN_IF_ERROR(MakeParents(o.out));
   long step = 0;
   double best = INFINITY, prior_seconds = 0;
@@ -185,18 +189,12 @@ StatusOr<nlohmann::json> TrainDiffusionPolicy(const DpTrainOptions& o) {
   nlohmann::json evals = nlohmann::json::array(), best_val = nullptr;
   const nlohmann::json identity = {{"steps", o.steps}, {"batch", o.batch}, {"seed", o.seed}, {"wm_digest", wm_digest},
                                    {"data", o.data}, {"config", pc.ToJson()}, {"goal_offset", o.goal_offset}};
-  if (o.resume && fs::exists(ckpt + "/state.json")) {
-    PRISM_ASSIGN_OR_RETURN(nlohmann::json st, ReadJsonFile(ckpt + "/state.json"));
+  if (o.resume && ckpt.HasState()) {
+    PRISM_ASSIGN_OR_RETURN(nlohmann::json st, ckpt.ReadState());
     if (st.value("identity", nlohmann::json()) != identity)
-      return FailedPrecondition("train-dp: the checkpoint '" + ckpt + "' was made with other options (steps, batch, seed, sizes, "
-                                "goal offset, world model or data); rerun without --resume to start over");
-    try {
-      torch::load(model, ckpt + "/model.pt");
-      torch::load(ema, ckpt + "/ema.pt");
-      torch::load(opt, ckpt + "/optim.pt");
-    } catch (const std::exception& e) {
-      return DataLoss("train-dp: cannot read the checkpoint '" + ckpt + "': " + e.what());
-    }
+      return FailedPrecondition("train-dp: the checkpoint '" + ckpt.path() + "' was made with other options (steps, batch, seed, "
+                                "sizes, goal offset, world model or data); rerun without --resume to start over");
+    PRISM_RETURN_IF_ERROR(ckpt.Load(st, ckpt_items));
     step = st.at("step").get<long>();
     best = st.at("best").is_null() ? INFINITY : st.at("best").get<double>();
     best_step = st.value("best_step", -1L);
@@ -209,22 +207,10 @@ StatusOr<nlohmann::json> TrainDiffusionPolicy(const DpTrainOptions& o) {
   auto elapsed = [&] { return prior_seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_train).count(); };
 
   auto save_checkpoint = [&]() -> Status {
-    fs::create_directories(ckpt);
-    try {
-      torch::save(model, ckpt + "/model.pt.tmp");
-      torch::save(ema, ckpt + "/ema.pt.tmp");
-      torch::save(opt, ckpt + "/optim.pt.tmp");
-    } catch (const std::exception& e) {
-      return DataLoss("train-dp: cannot write the checkpoint: " + std::string(e.what()));
-    }
-    std::error_code ec;
-    for (const char* f : {"model.pt", "ema.pt", "optim.pt"})
-      if (!ec) fs::rename(ckpt + "/" + f + ".tmp", ckpt + "/" + f, ec);
-    if (ec) return DataLoss("train-dp: cannot move the checkpoint into place: " + ec.message());
     nlohmann::json st = {{"identity", identity}, {"step", step},
                          {"best", std::isfinite(best) ? nlohmann::json(best) : nlohmann::json(nullptr)},
                          {"best_step", best_step}, {"best_val", best_val}, {"evals", evals}, {"seconds", elapsed()}};
-    return WriteFileAtomic(ckpt + "/state.json", st.dump(1));
+    return ckpt.Save(ckpt_items, st);
   };
 
   auto validate = [&](double* denoise, double* action_mse) {

@@ -13,6 +13,7 @@
 #include "common/util/file_io.h"
 #include "common/util/progress.h"
 #include "common/util/random.h"
+#include "train/checkpoint.h"
 #include "train/episode_split.h"
 #include "train/line_plot.h"
 #include "train/schedule.h"
@@ -233,27 +234,23 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
   const long eval_every = o.eval_every > 0 ? o.eval_every : std::max(1L, total_steps / 20);
   torch::optim::AdamW opt(trainable, torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
 
-  // Checkpoint: <stem>.ckpt/{model.pt, optim.pt, state.json}.
+  // Checkpoint: <stem>.ckpt/ (train/checkpoint.h: model and optim, then state.json).
   const std::string stem = (out_dir / fs::path(o.out).stem()).string();
-  const std::string ckpt = stem + ".ckpt";
+  const CheckpointDir ckpt("train-predictor", stem + ".ckpt");
+  const std::vector<CheckpointDir::Item> ckpt_items = {CheckpointDir::Of("model", wm), CheckpointDir::Of("optim", opt)};
   PRISM_RETURN_IF_ERROR(MakeParents(o.out));
   long step = 0;
   double best = INFINITY;
   long best_step = -1;
   nlohmann::json evals = nlohmann::json::array(), best_val = nullptr;
   double prior_seconds = 0;
-  if (o.resume && fs::exists(ckpt + "/state.json")) {
-    PRISM_ASSIGN_OR_RETURN(nlohmann::json st, ReadJsonFile(ckpt + "/state.json"));
+  if (o.resume && ckpt.HasState()) {
+    PRISM_ASSIGN_OR_RETURN(nlohmann::json st, ckpt.ReadState());
     if (st.value("total_steps", -1L) != total_steps || st.value("batch", -1) != o.batch || st.value("seed", uint64_t{0}) != o.seed ||
         st.value("encoder_digest", std::string()) != enc_digest || st.value("data", nlohmann::json()) != nlohmann::json(o.data))
-      return FailedPrecondition("train-predictor: the checkpoint '" + ckpt + "' was made with other options (windows, batch, seed, "
+      return FailedPrecondition("train-predictor: the checkpoint '" + ckpt.path() + "' was made with other options (windows, batch, seed, "
                                 "encoder or data); rerun without --resume to start over");
-    try {
-      torch::load(wm, ckpt + "/model.pt");
-      torch::load(opt, ckpt + "/optim.pt");
-    } catch (const std::exception& e) {
-      return DataLoss("train-predictor: cannot read the checkpoint '" + ckpt + "': " + e.what());
-    }
+    PRISM_RETURN_IF_ERROR(ckpt.Load(st, ckpt_items));
     step = st.at("step").get<long>();
     best = st.value("best", static_cast<double>(INFINITY));
     if (st.at("best").is_null()) best = INFINITY;
@@ -268,23 +265,12 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
   auto elapsed = [&] { return prior_seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_train).count(); };
 
   auto save_checkpoint = [&]() -> Status {
-    fs::create_directories(ckpt);
-    try {
-      torch::save(wm, ckpt + "/model.pt.tmp");
-      torch::save(opt, ckpt + "/optim.pt.tmp");
-    } catch (const std::exception& e) {
-      return DataLoss("train-predictor: cannot write the checkpoint: " + std::string(e.what()));
-    }
-    nlohmann::json st = {{"step", step},          {"total_steps", total_steps}, {"batch", o.batch},
+    const nlohmann::json st = {{"step", step},          {"total_steps", total_steps}, {"batch", o.batch},
                          {"seed", o.seed},         {"encoder_digest", enc_digest}, {"data", o.data},
                          {"best", std::isfinite(best) ? nlohmann::json(best) : nlohmann::json(nullptr)},
                          {"best_step", best_step}, {"best_val", best_val},     {"evals", evals},
                          {"seconds", elapsed()}};
-    std::error_code ec;
-    fs::rename(ckpt + "/model.pt.tmp", ckpt + "/model.pt", ec);
-    if (!ec) fs::rename(ckpt + "/optim.pt.tmp", ckpt + "/optim.pt", ec);
-    if (ec) return DataLoss("train-predictor: cannot move the checkpoint into place: " + ec.message());
-    return WriteFileAtomic(ckpt + "/state.json", st.dump(1));
+    return ckpt.Save(ckpt_items, st);
   };
 
   auto export_best = [&](const nlohmann::json& val) -> Status {

@@ -14,6 +14,7 @@
 #include "common/util/file_io.h"
 #include "common/util/progress.h"
 #include "common/util/random.h"
+#include "train/checkpoint.h"
 #include "train/episode_split.h"
 #include "train/line_plot.h"
 #include "train/schedule.h"
@@ -254,7 +255,8 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
   sro.directions = o.sigreg_directions;
 
   const std::string stem = (std::filesystem::path(o.out).parent_path() / std::filesystem::path(o.out).stem()).string();
-  const std::string ckpt = stem + ".ckpt";
+  const CheckpointDir ckpt("train-wm", stem + ".ckpt");
+  const std::vector<CheckpointDir::Item> ckpt_items = {CheckpointDir::Of("model", wm), CheckpointDir::Of("optim", opt)};
   PRISM_RETURN_IF_ERROR(MakeParents(o.out));
   nlohmann::json epochs = nlohmann::json::array();
   double best = INFINITY;
@@ -266,16 +268,11 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
   const nlohmann::json run_key = {{"data", o.data},   {"epochs", o.epochs}, {"steps_per_epoch", steps_per_epoch},
                                   {"batch", o.batch}, {"seed", o.seed},     {"config", c.ToJson()},
                                   {"lr", o.lr},       {"window", o.window}, {"max_frames_in_memory", o.max_frames_in_memory}};
-  if (o.resume && std::filesystem::exists(ckpt + "/state.json")) {
-    PRISM_ASSIGN_OR_RETURN(nlohmann::json st, ReadJsonFile(ckpt + "/state.json"));
+  if (o.resume && ckpt.HasState()) {
+    PRISM_ASSIGN_OR_RETURN(nlohmann::json st, ckpt.ReadState());
     if (st.value("run", nlohmann::json()) != run_key)
-      return FailedPrecondition("train-wm: the checkpoint '" + ckpt + "' was made with other options; rerun without --resume");
-    try {
-      torch::load(wm, ckpt + "/model.pt");
-      torch::load(opt, ckpt + "/optim.pt");
-    } catch (const std::exception& e) {
-      return DataLoss("train-wm: cannot read the checkpoint '" + ckpt + "': " + e.what());
-    }
+      return FailedPrecondition("train-wm: the checkpoint '" + ckpt.path() + "' was made with other options; rerun without --resume");
+    PRISM_RETURN_IF_ERROR(ckpt.Load(st, ckpt_items));
     first_epoch = st.at("epoch").get<int>();
     step = st.at("step").get<long>();
     best = st.at("best").is_null() ? INFINITY : st.at("best").get<double>();
@@ -417,21 +414,10 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
       PRISM_RETURN_IF_ERROR(ExportSafetensors(*wm, o.out, meta));
     }
     if (!out_of_time) {  // a whole epoch: checkpoint it (a partial epoch is not resumable bit for bit)
-      std::filesystem::create_directories(ckpt);
-      try {
-        torch::save(wm, ckpt + "/model.pt.tmp");
-        torch::save(opt, ckpt + "/optim.pt.tmp");
-      } catch (const std::exception& e) {
-        return DataLoss("train-wm: cannot write the checkpoint: " + std::string(e.what()));
-      }
-      std::error_code ec;
-      std::filesystem::rename(ckpt + "/model.pt.tmp", ckpt + "/model.pt", ec);
-      if (!ec) std::filesystem::rename(ckpt + "/optim.pt.tmp", ckpt + "/optim.pt", ec);
-      if (ec) return DataLoss("train-wm: cannot move the checkpoint into place: " + ec.message());
       const nlohmann::json st = {{"run", run_key},   {"epoch", epoch + 1},   {"step", step},
                                  {"best", std::isfinite(best) ? nlohmann::json(best) : nlohmann::json(nullptr)},
                                  {"best_epoch", best_epoch}, {"epochs", epochs}, {"seconds", secs}};
-      PRISM_RETURN_IF_ERROR(WriteFileAtomic(ckpt + "/state.json", st.dump(1)));
+      PRISM_RETURN_IF_ERROR(ckpt.Save(ckpt_items, st));
       if (o.stop_after_epochs > 0 && epoch + 1 - first_epoch >= o.stop_after_epochs && epoch + 1 < o.epochs) {
         stopped_early = true;
         break;

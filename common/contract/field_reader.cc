@@ -21,9 +21,21 @@ void FieldReader::Fail(Status status) {
   if (status_.ok() && !status.ok()) status_ = std::move(status);
 }
 
-bool FieldReader::Bad(const char* key, const std::string& what, const json& got) {
+void FieldReader::Bad(const char* key, const std::string& what, const json& got) {
   Fail(InvalidArgument(where_ + "." + key + " must be " + what + ", got " + DescribeJson(got)));
-  return false;
+}
+
+void FieldReader::OnlyFields(std::initializer_list<const char*> known) {
+  if (!status_.ok()) return;
+  for (const auto& [key, _] : j_.items()) {
+    bool ok = false;
+    for (const char* k : known) ok = ok || key == k;
+    if (ok) continue;
+    std::string list;
+    for (const char* k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+    Fail(InvalidArgument(where_ + " has an unknown field \"" + key + "\" (known: " + list + ")"));
+    return;
+  }
 }
 
 const json* FieldReader::Member(const char* key) const {
@@ -43,15 +55,19 @@ std::optional<int64_t> FieldReader::OptionalInt(const char* key, int64_t lo, int
   const json* v = Find(key, false);
   if (v == nullptr || v->is_null()) return std::nullopt;
   const std::string what = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-  if (!v->is_number_integer()) return Bad(key, what, *v), std::nullopt;
-  if (v->is_number_unsigned()) {
+  bool in_range = v->is_number_integer();
+  int64_t x = 0;
+  if (in_range && v->is_number_unsigned()) {
     const uint64_t u = v->get<uint64_t>();
-    if (u > static_cast<uint64_t>(INT64_MAX) || static_cast<int64_t>(u) > hi || static_cast<int64_t>(u) < lo)
-      return Bad(key, what, *v), std::nullopt;
-    return static_cast<int64_t>(u);
+    in_range = u <= static_cast<uint64_t>(INT64_MAX);
+    x = static_cast<int64_t>(u);
+  } else if (in_range) {
+    x = v->get<int64_t>();
   }
-  const int64_t x = v->get<int64_t>();
-  if (x < lo || x > hi) return Bad(key, what, *v), std::nullopt;
+  if (!in_range || x < lo || x > hi) {
+    Bad(key, what, *v);
+    return std::nullopt;
+  }
   return x;
 }
 
@@ -68,9 +84,11 @@ std::optional<double> FieldReader::OptionalNumber(const char* key, double lo, do
   const json* v = Find(key, false);
   if (v == nullptr || v->is_null()) return std::nullopt;
   const std::string what = "a finite number in [" + json(lo).dump() + ", " + json(hi).dump() + "]";
-  if (!v->is_number()) return Bad(key, what, *v), std::nullopt;
-  const double x = v->get<double>();
-  if (!std::isfinite(x) || x < lo || x > hi) return Bad(key, what, *v), std::nullopt;
+  const double x = v->is_number() ? v->get<double>() : NAN;
+  if (!std::isfinite(x) || x < lo || x > hi) {
+    Bad(key, what, *v);
+    return std::nullopt;
+  }
   return x;
 }
 
@@ -86,18 +104,30 @@ double FieldReader::Number(const char* key, double lo, double hi) {
 bool FieldReader::Bool(const char* key) {
   const json* v = Find(key, true);
   if (v == nullptr) return false;
-  if (!v->is_boolean()) return Bad(key, "a boolean", *v);
+  if (!v->is_boolean()) {
+    Bad(key, "a boolean", *v);
+    return false;
+  }
   return v->get<bool>();
 }
 
+std::optional<std::string> FieldReader::OptionalString(const char* key, size_t max_length) {
+  const json* v = Find(key, false);
+  if (v == nullptr || v->is_null()) return std::nullopt;
+  if (!v->is_string() || v->get_ref<const std::string&>().empty() || v->get_ref<const std::string&>().size() > max_length) {
+    Bad(key, "a string of 1 to " + std::to_string(max_length) + " characters", *v);
+    return std::nullopt;
+  }
+  return v->get<std::string>();
+}
+
 std::string FieldReader::String(const char* key, size_t max_length) {
-  const json* v = Find(key, true);
-  if (v == nullptr) return "";
-  const std::string what = "a string of 1 to " + std::to_string(max_length) + " characters";
-  if (!v->is_string()) return Bad(key, what, *v), "";
-  const std::string& s = v->get_ref<const std::string&>();
-  if (s.empty() || s.size() > max_length) return Bad(key, what, *v), "";
-  return s;
+  if (Find(key, true) == nullptr) return "";
+  if (Member(key)->is_null()) {
+    Bad(key, "a string of 1 to " + std::to_string(max_length) + " characters", *Member(key));
+    return "";
+  }
+  return OptionalString(key, max_length).value_or("");
 }
 
 }  // namespace prism::contract

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <initializer_list>
 #include <optional>
 #include <string>
 
@@ -23,7 +24,8 @@ namespace prism::contract {
 
 class FieldReader {
  public:
-  // `where` names the object in messages ("job", "records[2]"). A non-object is an error at once.
+  // `where` names the object in messages ("job", "records[2]"). A non-object is an error at once. The reader
+  // keeps a reference to `j`, which must outlive it (not a temporary).
   FieldReader(const nlohmann::json& j, std::string where);
 
   int64_t Int(const char* key, int64_t lo, int64_t hi);
@@ -31,7 +33,10 @@ class FieldReader {
   double Number(const char* key, double lo, double hi);                         // finite, in [lo, hi]
   std::optional<double> OptionalNumber(const char* key, double lo, double hi);
   bool Bool(const char* key);
-  std::string String(const char* key, size_t max_length);
+  std::string String(const char* key, size_t max_length);                         // 1 to max_length characters
+  std::optional<std::string> OptionalString(const char* key, size_t max_length);  // absent or null: nullopt
+  // Records an error naming the first member not in `known` ("job has an unknown field \"x\" (known: a, b)").
+  void OnlyFields(std::initializer_list<const char*> known);
   // The raw member (absent: nullptr); for nested objects parsed by their own FromJson.
   const nlohmann::json* Member(const char* key) const;
 
@@ -42,7 +47,7 @@ class FieldReader {
 
  private:
   const nlohmann::json* Find(const char* key, bool required);
-  bool Bad(const char* key, const std::string& what, const nlohmann::json& got);
+  void Bad(const char* key, const std::string& what, const nlohmann::json& got);
 
   const nlohmann::json& j_;
   std::string where_;

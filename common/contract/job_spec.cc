@@ -104,7 +104,7 @@ StatusOr<JobSpec> JobSpec::FromJson(const json& j) {
     if (Status st = spec.protocol.ApplyJson(*p); !st.ok()) return InvalidArgument("job." + st.message());
   if (const json* m = r.Member("models"); m != nullptr && !m->is_null()) {
     auto ref = ModelRef::FromJson(*m);
-    if (!ref.ok()) return InvalidArgument("job.models: " + ref.status().message());
+    if (!ref.ok()) return InvalidArgument("job." + ref.status().message());
     spec.models = *ref;
   }
   return spec;

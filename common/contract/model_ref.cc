@@ -73,20 +73,17 @@ StatusOr<ModelRef> ModelRef::FromJson(const json& j) {
   if (j.is_string()) {
     ref.name = j.get<std::string>();
   } else if (j.is_object()) {
-    for (const auto& [key, _] : j.items())
-      if (key != "name" && key != "sha256") return InvalidArgument("unknown field '" + key + "' (known: name, sha256)");
-    const auto name = j.find("name");
-    if (name == j.end() || !name->is_string()) return InvalidArgument("needs \"name\": a model-set name (string)");
-    ref.name = name->get<std::string>();
-    if (const auto sha = j.find("sha256"); sha != j.end()) {
-      if (!sha->is_string()) return InvalidArgument("sha256 must be a string, got " + DescribeJson(*sha));
-      PRISM_RETURN_IF_ERROR(ValidateSha256(sha->get<std::string>()));
-      ref.sha256 = sha->get<std::string>();
-    }
+    FieldReader r(j, "models");
+    r.OnlyFields({"name", "sha256"});
+    ref.name = r.String("name", 100);
+    ref.sha256 = r.OptionalString("sha256", 64);
+    PRISM_RETURN_IF_ERROR(r.status());
+    if (ref.sha256)
+      if (Status s = ValidateSha256(*ref.sha256); !s.ok()) return InvalidArgument("models." + s.message());
   } else {
-    return InvalidArgument("must be a model-set name or {\"name\", \"sha256\"}, got " + DescribeJson(j));
+    return InvalidArgument("models must be a model-set name or {\"name\", \"sha256\"}, got " + DescribeJson(j));
   }
-  PRISM_RETURN_IF_ERROR(ValidateModelSetName(ref.name));
+  if (Status s = ValidateModelSetName(ref.name); !s.ok()) return InvalidArgument("models: " + s.message());
   return ref;
 }
 

@@ -40,7 +40,9 @@ struct ModelRef {
 
   // A bare name when unpinned, else {"name", "sha256"}.
   nlohmann::json ToJson() const;
-  // Accepts a string (a name) or {"name": string, "sha256"?: string}; errors name the problem.
+  // Accepts a string (a name) or {"name": string, "sha256"?: string} (read through FieldReader); errors name
+  // the field from "models" on ("models.sha256 must be ...", "models has an unknown field ..."), so a caller
+  // prefixes its own path ("job." + message).
   static StatusOr<ModelRef> FromJson(const nlohmann::json& j);
 };
 

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <vector>
 
+#include "common/nn/diffusion_policy.h"
+#include "common/nn/model_bundle.h"
 #include "common/nn/prior_head.h"
 #include "common/nn/safetensors.h"
 #include "common/nn/world_model.h"
@@ -32,6 +34,7 @@ Image RandomImage(int size, uint64_t key) {
 struct BenchModels {
   std::optional<WorldModel> wm;
   std::optional<PriorHead> prior;
+  std::optional<DiffusionPolicy> dp;  // method dp only
 };
 
 // The models of a benchmark: loaded from options.models_dir, or random at the task's default sizes.
@@ -40,6 +43,11 @@ StatusOr<BenchModels> MakeBenchModels(const PlanBenchOptions& o) {
   if (!o.models_dir.empty()) {
     PRISM_ASSIGN_OR_RETURN(m.wm, WorldModel::Load(o.models_dir + "/wm.safetensors"));
     if (MethodUsesPrior(o.method)) { PRISM_ASSIGN_OR_RETURN(m.prior, PriorHead::Load(o.models_dir + "/prior.safetensors")); }
+    if (o.method == Method::kDp) {
+      // Through the bundle, so a dp file trained on another world model is refused as in an episode.
+      PRISM_ASSIGN_OR_RETURN(ModelBundle bundle, ModelBundle::Load(o.models_dir, false, true));
+      m.dp = *bundle.dp;
+    }
     return m;
   }
   PRISM_ASSIGN_OR_RETURN(WorldModelConfig base, WorldModelConfig::ForTask(o.task_dims));
@@ -54,14 +62,71 @@ StatusOr<BenchModels> MakeBenchModels(const PlanBenchOptions& o) {
   pc.action_block = wc.action_block;
   pc.action_dim = wc.action_dim;
   PRISM_ASSIGN_OR_RETURN(m.prior, PriorHead::Random(pc, o.seed + 1));
+  if (o.method == Method::kDp) {
+    DiffusionPolicyConfig dc;  // the shipped default sizes (diffusion_policy.h)
+    dc.embed_dim = wc.embed_dim;
+    dc.unet.action_dim = wc.action_dim;
+    dc.unet.cond_dim = 2 * wc.embed_dim;
+    ActionRange range{-Eigen::VectorXf::Ones(wc.action_dim), Eigen::VectorXf::Ones(wc.action_dim)};
+    PRISM_ASSIGN_OR_RETURN(m.dp, DiffusionPolicy::Random(dc, range, o.seed + 2));
+  }
   return m;
+}
+
+}  // namespace
+
+namespace {
+
+// Method dp: a "plan call" is one action-chunk call, encode + ddim_steps denoising steps of the UNet.
+StatusOr<nlohmann::json> RunDpBench(const PlanBenchOptions& o, BenchModels& models) {
+  const WorldModel& wm = *models.wm;
+  const DiffusionPolicy& dp = *models.dp;
+  const WorldModelConfig& wc = wm.config();
+  EncoderWorkspace enc_ws;
+  Eigen::VectorXf z, z_goal;
+  Eigen::MatrixXf actions;
+  PRISM_RETURN_IF_ERROR(wm.Encode(RandomImage(wc.image_size, DeriveKey({o.seed, 99})), &enc_ws, &z_goal));
+  std::vector<double> total_ms, encode_ms;
+  for (int c = 0; c < o.warmup + o.calls; ++c) {
+    const Image obs = RandomImage(wc.image_size, DeriveKey({o.seed, static_cast<uint64_t>(c)}));
+    const auto t0 = std::chrono::steady_clock::now();
+    PRISM_RETURN_IF_ERROR(wm.Encode(obs, &enc_ws, &z));
+    const auto t1 = std::chrono::steady_clock::now();
+    PRISM_RETURN_IF_ERROR(dp.Act(z, z_goal, DeriveKey({o.seed, 7, static_cast<uint64_t>(c)}), &actions));
+    const auto t2 = std::chrono::steady_clock::now();
+    if (c < o.warmup) continue;
+    total_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t0).count());
+    encode_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+  }
+  const DiffusionPolicyConfig& dc = dp.config();
+  nlohmann::json j;
+  j["task_dims"] = o.models_dir.empty() ? o.task_dims : "models:" + o.models_dir;
+  j["method"] = MethodName(o.method);
+  j["A"] = wc.action_dim;
+  j["threads"] = 1;
+  j["calls"] = o.calls;
+  j["ddim_steps"] = dc.ddim_steps;
+  j["execute"] = dc.execute;
+  j["ms_per_plan_median"] = Percentile(total_ms, 0.5);  // per action-chunk call
+  j["ms_per_plan_p90"] = Percentile(total_ms, 0.9);
+  j["ms_per_plan_min"] = *std::min_element(total_ms.begin(), total_ms.end());
+  j["ms_encode_median"] = Percentile(encode_ms, 0.5);
+  j["ms_per_denoising_step_median"] = (Percentile(total_ms, 0.5) - Percentile(encode_ms, 0.5)) / dc.ddim_steps;
+  j["world_model_params"] = wm.num_params();
+  j["dp_params"] = dp.num_params();
+  j["dp_config"] = dc.ToJson();
+  j["world_model_config"] = wc.ToJson();
+  j["git_commit"] = PRISM_GIT_COMMIT;
+  return j;
 }
 
 }  // namespace
 
 StatusOr<nlohmann::json> RunPlanBench(const PlanBenchOptions& o) {
   if (o.calls < 1) return InvalidArgument("bench: --calls must be >= 1");
+  if (MethodIsOracle(o.method)) return InvalidArgument("bench: the oracles plan on the simulator, not a world model");
   PRISM_ASSIGN_OR_RETURN(BenchModels models, MakeBenchModels(o));
+  if (o.method == Method::kDp) return RunDpBench(o, models);
   std::optional<WorldModel>& wm = models.wm;
   std::optional<PriorHead>& prior = models.prior;
   SetGemmBackend(o.gemm);
@@ -127,7 +192,8 @@ StatusOr<nlohmann::json> RunPlanBench(const PlanBenchOptions& o) {
 }
 
 Status WritePlanTrace(const PlanBenchOptions& o, const std::string& out_path) {
-  if (o.method == Method::kBc) return InvalidArgument("bench trace: bc makes no plan iterations to trace");
+  if (o.method == Method::kBc || o.method == Method::kDp || MethodIsOracle(o.method))
+    return InvalidArgument("bench trace: " + std::string(MethodName(o.method)) + " makes no plan iterations over a world model to trace");
   PRISM_ASSIGN_OR_RETURN(BenchModels models, MakeBenchModels(o));
   const WorldModel& wm = *models.wm;
   SetGemmBackend(o.gemm);

@@ -2,8 +2,11 @@
 //
 // A "plan call" is what an episode does each time it replans: encode the current
 // observation, run the prior head and the fusion (methods with a prior), and run
-// J iterations of MPPI/CEM over the world model with K candidates. The goal is
-// encoded once per episode and is not timed. One thread, no Eigen threading.
+// J iterations of MPPI/CEM over the world model with K candidates. For method dp
+// it is one action-chunk call: encode the observation and run the diffusion
+// policy's ddim_steps denoising steps (<models>/dp.safetensors, or a random policy
+// at the default sizes); K, J and FLOP efficiency do not apply and are not reported.
+// The goal is encoded once per episode and is not timed. One thread, no Eigen threading.
 #pragma once
 
 #include <nlohmann/json.hpp>

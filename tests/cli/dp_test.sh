@@ -68,6 +68,12 @@ PY
 cp "$tmp/wm-b/wm.safetensors" "$tmp/dp1/dp.safetensors" "$tmp/wrong/"
 if $prism eval "${ev[@]}" --models "$tmp/wrong" > /dev/null 2> "$tmp/err"; then echo "dp with another world model accepted"; exit 1; fi
 grep -q "another world model" "$tmp/err"
+if $prism bench plan --method dp --models "$tmp/wrong" --calls 1 --no-peak > /dev/null 2> "$tmp/err"; then
+  echo "bench plan: dp with another world model accepted"; exit 1
+fi
+grep -q "another world model" "$tmp/err"
+$prism bench plan --method dp --models "$tmp/m" --calls 2 --warmup 0 --no-peak --json |
+  python3 -c 'import json, sys; j = json.load(sys.stdin); assert j["method"] == "dp" and j["A"] == 2 and j["ms_per_plan_median"] > 0, j'
 # No dp file: the error names it.
 if $prism eval "${ev[@]}" --models "$tmp/wm-a" > /dev/null 2> "$tmp/err"; then echo "dp without dp.safetensors accepted"; exit 1; fi
 grep -q "dp.safetensors" "$tmp/err"

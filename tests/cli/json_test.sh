@@ -49,4 +49,14 @@ assert {k: v["shape"] for k, v in h.items()} == want, h
 PY
 if $prism bench trace --method bc --out "$tmp/bc.safetensors" 2> "$tmp/err"; then echo "bc must be refused"; exit 1; fi
 grep -q "bc makes no plan iterations" "$tmp/err"
+if $prism bench trace --method dp --out "$tmp/dp.safetensors" 2> "$tmp/err"; then echo "dp trace must be refused"; exit 1; fi
+grep -q "does not plan over a world model" "$tmp/err"
+# prism bench plan --method dp: one action-chunk call (a random policy at the default sizes), no K/J/FLOPs.
+$prism bench plan --task-dims cube --method dp --calls 2 --warmup 0 --no-peak --json | python3 -c '
+import json, sys
+j = json.load(sys.stdin)
+assert j["method"] == "dp" and j["A"] == 5 and j["ddim_steps"] == 10 and j["execute"] == 25, j
+assert j["ms_per_plan_median"] > j["ms_encode_median"] > 0 and j["ms_per_denoising_step_median"] > 0, j
+assert j["dp_params"] > 1000000 and "K" not in j and "flop_efficiency" not in j, j
+'
 echo ok

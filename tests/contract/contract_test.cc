@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "common/contract/episode_record.h"
+#include "common/contract/field_reader.h"
 #include "common/contract/job_spec.h"
 #include "common/contract/model_ref.h"
 #include "common/tasks/task.h"
@@ -187,6 +188,30 @@ TEST(ModelRef, AcceptsNamesAndPinsAndRefusesPaths) {
                           json({{"name", "v2"}, {"sha256", std::string(64, 'A')}}), json({{"sha256", std::string(64, '0')}}),
                           json({{"name", "v2"}, {"path", "/etc"}}), json::array()})
     EXPECT_FALSE(ModelRef::FromJson(bad).ok()) << bad.dump();
+  // The messages name the field.
+  EXPECT_EQ(ModelRef::FromJson({{"name", "v2"}, {"path", "/etc"}}).status().message(),
+            "models has an unknown field \"path\" (known: name, sha256)");
+  EXPECT_EQ(ModelRef::FromJson({{"name", "v2"}, {"sha256", 3}}).status().message(),
+            "models.sha256 must be a string of 1 to 64 characters, got integer 3");
+  EXPECT_NE(ModelRef::FromJson(json({{"sha256", std::string(64, '0')}})).status().message().find("lacks the required field \"name\""),
+            std::string::npos);
+}
+
+TEST(FieldReader, OptionalStringAndOnlyFields) {
+  const json j = {{"a", "x"}, {"b", nullptr}, {"c", 5}};
+  FieldReader r(j, "obj");
+  EXPECT_EQ(r.OptionalString("a", 4), std::optional<std::string>("x"));
+  EXPECT_EQ(r.OptionalString("b", 4), std::nullopt);
+  EXPECT_EQ(r.OptionalString("missing", 4), std::nullopt);
+  EXPECT_TRUE(r.status().ok());
+  r.OnlyFields({"a", "b", "c"});
+  EXPECT_TRUE(r.status().ok());
+  r.OnlyFields({"a", "b"});
+  EXPECT_EQ(r.status().message(), "obj has an unknown field \"c\" (known: a, b)");
+  const json long_a = {{"a", "xyz"}};  // the reader keeps a reference: the object must outlive it
+  FieldReader too_long(long_a, "obj");
+  EXPECT_EQ(too_long.OptionalString("a", 2), std::nullopt);
+  EXPECT_EQ(too_long.status().message(), "obj.a must be a string of 1 to 2 characters, got string \"xyz\"");
 }
 
 TEST(ModelRef, SetDigestIsSha256sumOfTheManifest) {

@@ -162,6 +162,16 @@ TEST(SweepSpec, ProtocolModesReachEveryJobAndBadSwitchesHavePointers) {
     EXPECT_FALSE(Plan({{"name", "t"}, {"grid", {{"task", "pusht"}, {"method", "cem"}}}, {"protocol", protocol}}, &errs).ok());
     EXPECT_TRUE(HasErrorAt(errs, pointer)) << protocol.dump();
   }
+  // Every bad switch is reported, not only the first.
+  std::vector<FieldError> errs;
+  EXPECT_FALSE(Plan({{"name", "t"},
+                     {"grid", {{"task", "pusht"}, {"method", "cem"}}},
+                     {"protocol", {{"mode", "reference"}, {"pairs", "test"}, {"history", 99}, {"budget", 50}, {"substep", 1}}}},
+                    &errs)
+                   .ok());
+  for (const char* pointer : {"/protocol/pairs", "/protocol/history", "/protocol/substep"}) EXPECT_TRUE(HasErrorAt(errs, pointer)) << pointer;
+  EXPECT_FALSE(HasErrorAt(errs, "/protocol/mode"));
+  EXPECT_FALSE(HasErrorAt(errs, "/protocol/budget"));
 }
 
 TEST(SweepSpec, RejectsWrongShapes) {

@@ -1,3 +1,3 @@
-add_executable(prism_train_tests parity_test.cc dp_parity_test.cc torch_models_test.cc)
+add_executable(prism_train_tests parity_test.cc dp_parity_test.cc torch_models_test.cc checkpoint_test.cc)
 target_link_libraries(prism_train_tests PRIVATE prism_train GTest::gtest_main)
 gtest_discover_tests(prism_train_tests DISCOVERY_TIMEOUT 120)
