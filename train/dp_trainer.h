@@ -14,7 +14,7 @@
 //
 // Objective: DDPM epsilon prediction, squared-cosine schedule with train_steps = 100 (ddim_sampler.h):
 //   loss = || eps - UNet(sqrt(a_k) x0 + sqrt(1 - a_k) eps, k, c) ||^2, k uniform in [0, 100), eps ~ N(0, I);
-// AdamW (lr 1e-4, betas 0.95/0.999, weight decay 1e-6), warm-up + cosine, EMA of the weights with DP's
+// AdamW (lr 3e-4, betas 0.95/0.999, weight decay 1e-6), warm-up + cosine, EMA of the weights with DP's
 // schedule decay = min(0.9999, 1 - (1 + step)^-0.75). Batch i is drawn from DeriveKey(seed, i) and the noise
 // from a generator seeded the same way, so --resume continues the same run.
 //
@@ -40,11 +40,19 @@ struct DpTrainOptions {
   std::string wm;         // wm.safetensors (frozen encoder)
   std::string out;        // dp.safetensors; <stem>.csv/.png curves, <stem>.ckpt/ checkpoint
   std::string cache_dir;  // latent caches (default: <out folder>/latents)
-  DiffusionPolicyConfig config;  // unet sizes; embed_dim and cond_dim are set from the world model
+  // unet sizes; embed_dim and cond_dim are set from the world model. execute 8: chosen on training-set pairs
+  // (docs/MODELS.md, "Diffusion Policy"), DP's own setting (8 of 16).
+  DiffusionPolicyConfig config = [] {
+    DiffusionPolicyConfig c;
+    c.execute = 8;
+    return c;
+  }();
   int goal_offset = 25;
+  // 20,000 steps of 64 (1.28 M samples, the budget of the first recipe's 5,000 x 256): Cube v1 validation
+  // denoising loss 0.097 -> 0.075 at the same samples (docs/MODELS.md).
   long steps = 20000;
-  int batch = 256;
-  double lr = 1e-4;
+  int batch = 64;
+  double lr = 3e-4;
   double weight_decay = 1e-6;
   int warmup_steps = 500;
   double val_fraction = 0.1;

@@ -44,7 +44,7 @@ assert stop["stopped_by_time_limit"] is True and stop["steps"] == 3, stop
 assert res["steps"] == 6 and res["best_step"] == a["best_step"], res
 assert res["best_val"]["val_denoise"] == a["best_val"]["val_denoise"], (res["best_val"], a["best_val"])
 meta = header(f"{tmp}/dp1/dp.safetensors")[1]
-assert meta["format"] == "prism-dp-v1" and json.loads(meta["config"])["execute"] == 25
+assert meta["format"] == "prism-dp-v1" and json.loads(meta["config"])["execute"] == 8
 prov = json.loads(meta["provenance"])
 assert prov["select_rule"].startswith("lowest validation denoising loss") and prov["goal_offset"] == 25, prov
 lo, hi = json.loads(meta["normalizer"])["min"], json.loads(meta["normalizer"])["max"]
