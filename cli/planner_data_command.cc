@@ -16,7 +16,7 @@ std::atomic<bool> g_cancel{false};
 void OnSignal(int) { g_cancel = true; }
 
 struct PlannerDataArgs {
-  std::string task, method = "cem", models, data, out, planner_json, task_options_json;
+  std::string task, method = "cem", models, data, out, planner_json, protocol_json, task_options_json;
   int k = 300, episodes = 100, threads = 1;
   uint64_t seed = 0;
   bool json = false, quiet = false;
@@ -37,6 +37,7 @@ int RunPlannerData(const PlannerDataArgs& a) {
   auto task_options = ParseJsonArg("--task-options", a.task_options_json);
   if (!task_options.ok()) return Fail(task_options.status().message());
   o.task_options = *task_options;
+  if (Status st = ApplyProtocolFlag(a.protocol_json, &o.protocol); !st.ok()) return Fail(st.message());
   o.planner.samples = a.k;
   o.seed = a.seed;
   o.episodes = a.episodes;
@@ -65,6 +66,7 @@ int RunPlannerData(const PlannerDataArgs& a) {
   j["source"] = a.data;
   j["models"] = dir;
   j["out"] = a.out;
+  j["protocol"] = o.protocol.ToJson();
   if (a.json) {
     std::cout << j.dump(2) << "\n";
   } else {
@@ -90,6 +92,9 @@ void RegisterPlannerData(CLI::App& app) {
   cmd->add_option("--episodes", a->episodes, "episodes to run")->check(CLI::Range(1, 10000000));
   cmd->add_option("--models", a->models, "directory with wm.safetensors (+ prior.safetensors) (default models/<task>)");
   cmd->add_option("--planner", a->planner_json, "planner overrides as JSON");
+  cmd->add_option("--protocol", a->protocol_json,
+                  std::string(kProtocolFlagHelp) + "; also goal_offset, budget (the pairs come from --data whatever "
+                  "\"pairs\" says)");
   cmd->add_option("--task-options", a->task_options_json, "simulator options as JSON (pusht: friction, clip_actions)");
   cmd->add_option("--threads", a->threads, "episodes in parallel (the file does not depend on it)")->check(CLI::Range(1, 256));
   cmd->add_flag("--json", a->json, "print a JSON summary");

@@ -25,16 +25,19 @@ Status ParseMethodAndPlanner(const std::string& method_name, const std::string& 
   return ApplyPlannerFlag(planner_json, config);
 }
 
+StatusOr<nlohmann::json> ParseProtocolFlag(const std::string& text) {
+  if (text.empty()) return nlohmann::json::object();
+  if (text == "heldout" || text == "reference") return nlohmann::json{{"mode", text}};
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded() || !j.is_object())
+    return InvalidArgument("--protocol must be heldout, reference or a JSON object of protocol fields, got '" + text + "'");
+  contract::EvalProtocol check;
+  if (Status st = check.ApplyJson(j); !st.ok()) return InvalidArgument("--protocol: " + st.message());
+  return j;
+}
+
 Status ApplyProtocolFlag(const std::string& text, contract::EvalProtocol* protocol) {
-  if (text.empty()) return Status::Ok();
-  nlohmann::json j;
-  if (text == "heldout" || text == "reference") {
-    j = {{"mode", text}};
-  } else {
-    j = nlohmann::json::parse(text, nullptr, false);
-    if (j.is_discarded() || !j.is_object())
-      return InvalidArgument("--protocol must be heldout, reference or a JSON object of protocol fields, got '" + text + "'");
-  }
+  PRISM_ASSIGN_OR_RETURN(nlohmann::json j, ParseProtocolFlag(text));
   if (Status st = protocol->ApplyJson(j); !st.ok()) return InvalidArgument("--protocol: " + st.message());
   return Status::Ok();
 }

@@ -1,5 +1,5 @@
 // The --method and --planner flags that prism eval, prism probe and prism bench plan share, and the
-// --protocol flag of prism eval and prism reproduce.
+// --protocol flag of prism eval, probe, planner-data and reproduce.
 #pragma once
 
 #include <string>
@@ -23,9 +23,12 @@ StatusOr<nlohmann::json> ParseJsonArg(const std::string& flag, const std::string
 Status ParseMethodAndPlanner(const std::string& method_name, const std::string& planner_json, Method* method,
                              PlannerConfig* config);
 
-// Applies --protocol to *protocol: a mode name ("heldout", "reference") or a JSON object of
-// protocol fields (common/contract/eval_protocol.h), e.g. '{"mode": "heldout", "history": 1}'.
-// Empty: nothing changes. The error names the flag and the problem.
+// Parses --protocol: a mode name ("heldout", "reference") becomes {"mode": name}, a JSON object of protocol fields
+// (common/contract/eval_protocol.h, e.g. '{"mode": "heldout", "history": 1}') is returned as it is, after checking
+// that it applies to a heldout protocol; empty text gives {}. The error names the flag and the problem.
+StatusOr<nlohmann::json> ParseProtocolFlag(const std::string& text);
+
+// Applies --protocol (ParseProtocolFlag's object) to *protocol; empty: nothing changes.
 Status ApplyProtocolFlag(const std::string& text, contract::EvalProtocol* protocol);
 constexpr const char* kProtocolFlagHelp =
     "evaluation protocol: heldout (default) or reference (the paper's stack), or JSON switches, e.g. "

@@ -9,7 +9,7 @@ namespace prism::cli {
 namespace {
 
 struct ProbeArgs {
-  std::string task, method = "cem", models, data, planner_json, task_options_json;
+  std::string task, method = "cem", models, data, planner_json, protocol_json, task_options_json;
   int k = 300, pairs = 50;
   uint64_t seed = 0;
   bool json = false, quiet = false, compare_bf16 = false;
@@ -27,12 +27,13 @@ int RunProbe(const ProbeArgs& a) {
   auto task_options = ParseJsonArg("--task-options", a.task_options_json);
   if (!task_options.ok()) return Fail(task_options.status().message());
   o.task_options = *task_options;
+  if (Status st = ApplyProtocolFlag(a.protocol_json, &o.protocol); !st.ok()) return Fail(st.message());
   o.planner.samples = a.k;
   o.seed = a.seed;
   o.pairs = a.pairs;
   o.progress = !a.quiet;
   o.compare_bf16 = a.compare_bf16;
-  const std::string data_path = a.data.empty() ? "data/" + a.task + "-eval.h5" : a.data;
+  const std::string data_path = a.data.empty() ? "data/" + PairSetFile(a.task, o.protocol) : a.data;
   auto data = EpisodeDataset::Open(data_path);
   if (!data.ok()) return Fail(data.status().message(), 1);
   const std::string dir = a.models.empty() ? "models/" + a.task : a.models;
@@ -48,12 +49,13 @@ int RunProbe(const ProbeArgs& a) {
   j["models"] = dir;
   j["data"] = data_path;
   j["planner"] = o.planner.ToJson();
+  j["protocol"] = o.protocol.ToJson();
   if (a.json) {
     std::cout << j.dump(2) << "\n";
     return 0;
   }
-  std::printf("%s, %d start/goal pairs (seed %llu), models %s\n", a.task.c_str(), o.pairs,
-              static_cast<unsigned long long>(o.seed), dir.c_str());
+  std::printf("%s, %d start/goal pairs (seed %llu) from %s, protocol %s, models %s\n", a.task.c_str(), o.pairs,
+              static_cast<unsigned long long>(o.seed), data_path.c_str(), o.protocol.Mode().c_str(), dir.c_str());
   std::printf("  cost ranking   Spearman(embedding distance, true distance) along the expert frames: %.3f (1 = same order)\n",
               r->spearman_mean);
   std::printf("                 ROC AUC of the embedding distance for success frames: %.3f (%d of %d frames succeed; 0.5 = chance)\n",
@@ -90,7 +92,10 @@ void RegisterProbe(CLI::App& app) {
   cmd->add_option("--pairs", a->pairs, "start/goal pairs (the first N of prism eval's seed)")->check(CLI::Range(1, 100000));
   cmd->add_option("--seed", a->seed, "evaluation seed: picks the pairs and the planner's noise");
   cmd->add_option("--models", a->models, "directory with wm.safetensors (and prior.safetensors) (default models/<task>)");
-  cmd->add_option("--data", a->data, "evaluation set (default data/<task>-eval.h5)");
+  cmd->add_option("--data", a->data, "the set the pairs come from (default data/<task>-eval.h5; under protocol pairs "
+                                     "\"train\", as --protocol reference, data/<task>-train.h5)");
+  cmd->add_option("--protocol", a->protocol_json,
+                  std::string(kProtocolFlagHelp) + "; also goal_offset (it must stay the expert comparison's 25)");
   cmd->add_option("--planner", a->planner_json, "planner overrides as JSON, e.g. '{\"iterations\": 10}'");
   cmd->add_option("--task-options", a->task_options_json, "simulator options as JSON (pusht: friction, clip_actions)");
   cmd->add_flag("--compare-bf16", a->compare_bf16,

@@ -53,11 +53,12 @@ int RunReproduce(const ReproduceArgs& a) {
 
   // --protocol: a mode name or JSON switches, merged into every sweep's own "protocol" (the file's fields
   // win over the mode's preset, as in a sweep; a JSON flag's fields win over the file's).
+  auto parsed_flag = ParseProtocolFlag(a.protocol);  // checked: it applies
+  if (!parsed_flag.ok()) return Fail(parsed_flag.status().message());
   contract::EvalProtocol protocol;
-  if (Status st = ApplyProtocolFlag(a.protocol, &protocol); !st.ok()) return Fail(st.message());
-  json protocol_flag = json::object();  // empty: the sweep files run as they are (plain heldout changes nothing)
-  if (a.protocol == "reference") protocol_flag = {{"mode", a.protocol}};
-  else if (!a.protocol.empty() && a.protocol != "heldout") protocol_flag = json::parse(a.protocol);
+  (void)protocol.ApplyJson(*parsed_flag);
+  // Empty: the sweep files run as they are (plain heldout changes nothing).
+  json protocol_flag = *parsed_flag == json{{"mode", "heldout"}} ? json::object() : *parsed_flag;
   std::unique_ptr<prism::OutcomeTable> beside;
   if (!a.beside.empty()) {
     auto j = ReadJsonFile(a.beside);

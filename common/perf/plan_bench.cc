@@ -77,46 +77,69 @@ StatusOr<BenchModels> MakeBenchModels(const PlanBenchOptions& o) {
 
 namespace {
 
-// Method dp: a "plan call" is one action-chunk call, encode + ddim_steps denoising steps of the UNet.
-StatusOr<nlohmann::json> RunDpBench(const PlanBenchOptions& o, BenchModels& models) {
-  const WorldModel& wm = *models.wm;
-  const DiffusionPolicy& dp = *models.dp;
+// Per-call timings of one benchmark run.
+struct CallTimes {
+  std::vector<double> total_ms, encode_ms, extra_ms;  // extra: what the call reports (prior + fusion for planners)
+};
+
+// The timing loop every method shares: o.warmup untimed calls, then o.calls timed ones, each on a fresh seeded random
+// observation encoded inside the timed span (as in an episode) and the same goal. `call(z, z_goal, key, &extra_ms)`
+// runs the method's part of the call.
+template <typename Call>
+StatusOr<CallTimes> TimeCalls(const PlanBenchOptions& o, const WorldModel& wm, Call&& call) {
   const WorldModelConfig& wc = wm.config();
   EncoderWorkspace enc_ws;
   Eigen::VectorXf z, z_goal;
-  Eigen::MatrixXf actions;
   PRISM_RETURN_IF_ERROR(wm.Encode(RandomImage(wc.image_size, DeriveKey({o.seed, 99})), &enc_ws, &z_goal));
-  std::vector<double> total_ms, encode_ms;
+  CallTimes t;
   for (int c = 0; c < o.warmup + o.calls; ++c) {
     const Image obs = RandomImage(wc.image_size, DeriveKey({o.seed, static_cast<uint64_t>(c)}));
     const auto t0 = std::chrono::steady_clock::now();
     PRISM_RETURN_IF_ERROR(wm.Encode(obs, &enc_ws, &z));
     const auto t1 = std::chrono::steady_clock::now();
-    PRISM_RETURN_IF_ERROR(dp.Act(z, z_goal, DeriveKey({o.seed, 7, static_cast<uint64_t>(c)}), &actions));
+    double extra_ms = 0.0;
+    PRISM_RETURN_IF_ERROR(call(z, z_goal, DeriveKey({o.seed, 7, static_cast<uint64_t>(c)}), &extra_ms));
     const auto t2 = std::chrono::steady_clock::now();
     if (c < o.warmup) continue;
-    total_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t0).count());
-    encode_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    t.total_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t0).count());
+    t.encode_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    t.extra_ms.push_back(extra_ms);
   }
-  const DiffusionPolicyConfig& dc = dp.config();
+  return t;
+}
+
+// The fields every method's result carries.
+nlohmann::json CommonFields(const PlanBenchOptions& o, const WorldModel& wm, const CallTimes& t) {
   nlohmann::json j;
   j["task_dims"] = o.models_dir.empty() ? o.task_dims : "models:" + o.models_dir;
   j["method"] = MethodName(o.method);
-  j["A"] = wc.action_dim;
+  j["A"] = wm.config().action_dim;
   j["threads"] = 1;
   j["calls"] = o.calls;
+  j["ms_per_plan_median"] = Percentile(t.total_ms, 0.5);
+  j["ms_per_plan_p90"] = Percentile(t.total_ms, 0.9);
+  j["ms_per_plan_min"] = *std::min_element(t.total_ms.begin(), t.total_ms.end());
+  j["ms_encode_median"] = Percentile(t.encode_ms, 0.5);
+  j["world_model_params"] = wm.num_params();
+  j["world_model_config"] = wm.config().ToJson();
+  j["git_commit"] = PRISM_GIT_COMMIT;
+  return j;
+}
+
+// Method dp: a "plan call" is one action-chunk call, encode + ddim_steps denoising steps of the UNet.
+StatusOr<nlohmann::json> RunDpBench(const PlanBenchOptions& o, BenchModels& models) {
+  const WorldModel& wm = *models.wm;
+  const DiffusionPolicy& dp = *models.dp;
+  Eigen::MatrixXf actions;
+  PRISM_ASSIGN_OR_RETURN(CallTimes t, TimeCalls(o, wm, [&](const Eigen::VectorXf& z, const Eigen::VectorXf& z_goal,
+                                                           uint64_t key, double*) { return dp.Act(z, z_goal, key, &actions); }));
+  const DiffusionPolicyConfig& dc = dp.config();
+  nlohmann::json j = CommonFields(o, wm, t);  // ms_per_plan_*: per action-chunk call
   j["ddim_steps"] = dc.ddim_steps;
   j["execute"] = dc.execute;
-  j["ms_per_plan_median"] = Percentile(total_ms, 0.5);  // per action-chunk call
-  j["ms_per_plan_p90"] = Percentile(total_ms, 0.9);
-  j["ms_per_plan_min"] = *std::min_element(total_ms.begin(), total_ms.end());
-  j["ms_encode_median"] = Percentile(encode_ms, 0.5);
-  j["ms_per_denoising_step_median"] = (Percentile(total_ms, 0.5) - Percentile(encode_ms, 0.5)) / dc.ddim_steps;
-  j["world_model_params"] = wm.num_params();
+  j["ms_per_denoising_step_median"] = (Percentile(t.total_ms, 0.5) - Percentile(t.encode_ms, 0.5)) / dc.ddim_steps;
   j["dp_params"] = dp.num_params();
   j["dp_config"] = dc.ToJson();
-  j["world_model_config"] = wc.ToJson();
-  j["git_commit"] = PRISM_GIT_COMMIT;
   return j;
 }
 
@@ -134,60 +157,38 @@ StatusOr<nlohmann::json> RunPlanBench(const PlanBenchOptions& o) {
 
   const WorldModelConfig& wc = wm->config();
   const int d = wc.embed_dim;
-  EncoderWorkspace enc_ws;
-  Eigen::VectorXf z, z_goal, history(static_cast<Eigen::Index>(wc.history) * d), plan;
-  PRISM_RETURN_IF_ERROR(wm->Encode(RandomImage(wc.image_size, DeriveKey({o.seed, 99})), &enc_ws, &z_goal));
-
-  std::vector<double> total_ms, encode_ms, prior_ms;
-  for (int c = 0; c < o.warmup + o.calls; ++c) {
-    const Image obs = RandomImage(wc.image_size, DeriveKey({o.seed, static_cast<uint64_t>(c)}));
-    const auto t0 = std::chrono::steady_clock::now();
-    PRISM_RETURN_IF_ERROR(wm->Encode(obs, &enc_ws, &z));
-    const auto t1 = std::chrono::steady_clock::now();
+  Eigen::VectorXf history(static_cast<Eigen::Index>(wc.history) * d), plan;
+  PRISM_ASSIGN_OR_RETURN(CallTimes t, TimeCalls(o, *wm, [&](const Eigen::VectorXf& z, const Eigen::VectorXf& z_goal,
+                                                            uint64_t key, double* prior_ms) {
     for (int h = 0; h < wc.history; ++h) history.segment(static_cast<Eigen::Index>(h) * d, d) = z;
     PlanCallStats stats;
-    PRISM_RETURN_IF_ERROR(planner->Plan(history, z_goal, DeriveKey({o.seed, 7, static_cast<uint64_t>(c)}), &plan, &stats));
-    const auto t2 = std::chrono::steady_clock::now();
-    if (c < o.warmup) continue;
-    total_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t0).count());
-    encode_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-    prior_ms.push_back(stats.prior_ms);
-  }
+    Status st = planner->Plan(history, z_goal, key, &plan, &stats);
+    *prior_ms = stats.prior_ms;
+    return st;
+  }));
 
   const PlannerConfig& pc = o.planner;
   int64_t flops = wm->EncodeFlops();
   if (MethodUsesPrior(o.method)) flops += prior->Flops();
   if (o.method != Method::kBc) flops += static_cast<int64_t>(pc.iterations) * wm->RolloutFlops(pc.samples, pc.horizon);
-  const double median = Percentile(total_ms, 0.5);
+  const double median = Percentile(t.total_ms, 0.5);
   const double gflops = static_cast<double>(flops) / (median * 1e-3) / 1e9;
   const double peak = o.measure_peak ? MeasurePeakGflops() : 0.0;
 
-  nlohmann::json j;
-  j["task_dims"] = o.models_dir.empty() ? o.task_dims : "models:" + o.models_dir;
-  j["method"] = MethodName(o.method);
+  nlohmann::json j = CommonFields(o, *wm, t);
   j["K"] = pc.samples;
   j["J"] = pc.iterations;
   j["H"] = pc.horizon;
   j["B"] = pc.action_block;
-  j["A"] = wc.action_dim;
-  j["threads"] = 1;
   j["gemm_backend"] = GemmBackendName(o.gemm);
   j["precision_requested"] = PrecisionName(pc.precision);
   j["precision"] = PrecisionName(wm->RolloutPrecision(pc.precision));
-  j["calls"] = o.calls;
-  j["ms_per_plan_median"] = median;
-  j["ms_per_plan_p90"] = Percentile(total_ms, 0.9);
-  j["ms_per_plan_min"] = *std::min_element(total_ms.begin(), total_ms.end());
-  j["ms_encode_median"] = Percentile(encode_ms, 0.5);
-  j["ms_prior_and_fusion_median"] = Percentile(prior_ms, 0.5);
+  j["ms_prior_and_fusion_median"] = Percentile(t.extra_ms, 0.5);
   j["flops_per_plan"] = flops;
   j["gflops"] = gflops;
   j["peak_gflops"] = peak;
   j["flop_efficiency"] = peak > 0 ? gflops / peak : 0.0;
-  j["world_model_params"] = wm->num_params();
   j["prior_params"] = prior ? prior->num_params() : 0;
-  j["world_model_config"] = wc.ToJson();
-  j["git_commit"] = PRISM_GIT_COMMIT;
   return j;
 }
 

@@ -27,7 +27,12 @@ assert all(x["start_distance"] > 0 for x in p["pairs"]), [x["start_distance"] fo
 farther = sum(x["plan_distance"] > x["start_distance"] for x in p["pairs"]) / 6
 assert abs(p["plan_farther_than_start"] - farther) < 1e-9, (p["plan_farther_than_start"], farther)
 assert p["plan_reached_cost_ratio_median"] >= 0
+assert p["protocol"] == {"goal_offset": 25, "budget": 50}, p["protocol"]  # heldout, written short
 '
+# --protocol reaches the probe's options (its JSON reports the switches it ran under).
+$prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 2 --K 8 \
+  --planner '{"iterations": 1}' --protocol '{"history": 1}' --quiet --json |
+  python3 -c 'import json, sys; p = json.load(sys.stdin)["protocol"]; assert p["history"] == 1 and p["mode"] == "custom", p'
 # Bad input names the problem.
 if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --method oracle_mppi 2>&1); then
   echo "oracle_mppi accepted"; exit 1
@@ -37,4 +42,12 @@ if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/ev
   echo "dp accepted"; exit 1
 fi
 echo "$err" | grep -q "dp makes no plan call" || { echo "unhelpful error: $err"; exit 1; }
+if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --protocol '{"budget": 0}' 2>&1); then
+  echo "budget 0 accepted"; exit 1
+fi
+echo "$err" | grep -q "protocol.budget must be an integer" || { echo "unhelpful error: $err"; exit 1; }
+if err=$($prism planner-data --task pusht --data "$tmp/eval.h5" --out "$tmp/pd.h5" --protocol warm 2>&1); then
+  echo "planner-data --protocol warm accepted"; exit 1
+fi
+echo "$err" | grep -q "must be heldout, reference or a JSON object" || { echo "unhelpful error: $err"; exit 1; }
 echo ok
