@@ -42,8 +42,14 @@ class CheckpointDir {
             [&object](const std::string& p) { torch::load(object, p); }};
   }
 
-  // `command` prefixes every error ("train-dp"); `dir` is the folder (<out stem>.ckpt).
-  CheckpointDir(std::string command, std::string dir) : command_(std::move(command)), dir_(std::move(dir)) {}
+  // `command` prefixes every error ("train-dp"); `dir` is the folder (<out stem>.ckpt). The folder's current
+  // generation is read here, once (0 without a readable state.json); Save advances it.
+  CheckpointDir(std::string command, std::string dir) : command_(std::move(command)), dir_(std::move(dir)) {
+    if (HasState()) {
+      auto state = ReadState();
+      if (state.ok()) generation_ = Generation(*state);
+    }
+  }
 
   const std::string& path() const { return dir_; }
   bool HasState() const { return std::filesystem::exists(dir_ + "/state.json"); }
@@ -62,16 +68,13 @@ class CheckpointDir {
   }
 
   // Writes the items and then `state` (plus "checkpoint_generation") as state.json; see the header comment.
-  Status Save(const std::vector<Item>& items, nlohmann::json state) const {
+  // One object per folder and process: two writing the same folder would reuse generations.
+  Status Save(const std::vector<Item>& items, nlohmann::json state) {
     namespace fs = std::filesystem;
     std::error_code ec;
     fs::create_directories(dir_, ec);
     if (ec) return DataLoss(command_ + ": cannot create the checkpoint folder '" + dir_ + "': " + ec.message());
-    long gen = 1;
-    if (HasState()) {
-      auto old = ReadState();
-      if (old.ok()) gen = Generation(*old) + 1;
-    }
+    const long gen = generation_ + 1;
     try {
       for (const Item& it : items) it.save(File(it.name, gen));
     } catch (const std::exception& e) {
@@ -79,6 +82,7 @@ class CheckpointDir {
     }
     state["checkpoint_generation"] = gen;
     PRISM_RETURN_IF_ERROR(WriteFileAtomic(dir_ + "/state.json", state.dump(1)));
+    generation_ = gen;
     for (const fs::directory_entry& e : fs::directory_iterator(dir_, ec)) {  // older generations: best effort
       const std::string f = e.path().filename().string();
       for (const Item& it : items)
@@ -100,6 +104,7 @@ class CheckpointDir {
     return f + ".pt";
   }
   std::string command_, dir_;
+  long generation_ = 0;  // the generation state.json names (0: none yet, or a checkpoint from before generations)
 };
 
 }  // namespace prism::train

@@ -179,7 +179,7 @@ StatusOr<nlohmann::json> TrainDiffusionPolicy(const DpTrainOptions& o) {
   const long eval_every = o.eval_every > 0 ? o.eval_every : std::max(1L, o.steps / 20);
 
   const std::string stem = (out_dir / fs::path(o.out).stem()).string();
-  const CheckpointDir ckpt("train-dp", stem + ".ckpt");
+  CheckpointDir ckpt("train-dp", stem + ".ckpt");
   const std::vector<CheckpointDir::Item> ckpt_items = {CheckpointDir::Of("model", model), CheckpointDir::Of("ema", ema),
                                                        CheckpointDir::Of("optim", opt)};
   PRISM_RETURN_IF_ERROR(MakeParents(o.out));

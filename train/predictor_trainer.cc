@@ -236,7 +236,7 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
 
   // Checkpoint: <stem>.ckpt/ (train/checkpoint.h: model and optim, then state.json).
   const std::string stem = (out_dir / fs::path(o.out).stem()).string();
-  const CheckpointDir ckpt("train-predictor", stem + ".ckpt");
+  CheckpointDir ckpt("train-predictor", stem + ".ckpt");
   const std::vector<CheckpointDir::Item> ckpt_items = {CheckpointDir::Of("model", wm), CheckpointDir::Of("optim", opt)};
   PRISM_RETURN_IF_ERROR(MakeParents(o.out));
   long step = 0;

@@ -255,7 +255,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
   sro.directions = o.sigreg_directions;
 
   const std::string stem = (std::filesystem::path(o.out).parent_path() / std::filesystem::path(o.out).stem()).string();
-  const CheckpointDir ckpt("train-wm", stem + ".ckpt");
+  CheckpointDir ckpt("train-wm", stem + ".ckpt");
   const std::vector<CheckpointDir::Item> ckpt_items = {CheckpointDir::Of("model", wm), CheckpointDir::Of("optim", opt)};
   PRISM_RETURN_IF_ERROR(MakeParents(o.out));
   nlohmann::json epochs = nlohmann::json::array();

@@ -12,6 +12,7 @@
 #include "common/planning/prior_fusion.h"
 #include "common/policy/latent_policy.h"
 #include "tests/evaluation/fake_task.h"
+#include "tests/testing/tiny_models.h"
 
 namespace prism {
 namespace {
@@ -153,23 +154,10 @@ TEST(ProtocolSwitches, PairsComeFromTheTrainingSetOnlyUnderReference) {
   EXPECT_EQ(PairSetFile("pusht", heldout_but_frames), "pusht-eval.h5");
 }
 
-struct Models {
-  WorldModel wm;
-  PriorHead prior;
-};
+using Models = TinyModels;
 
 Models MakeModels() {
-  WorldModelConfig wc;
-  wc.image_size = 10;
-  wc.embed_dim = 8;
-  wc.encoder_channels = {4};
-  wc.projector_hidden = 8;
-  wc.predictor_hidden = 16;
-  wc.history = 3;
-  PriorHeadConfig pc;
-  pc.embed_dim = 8;
-  pc.hidden = 16;
-  Models m{*WorldModel::Random(wc, 1), *PriorHead::Random(pc, 2)};
+  Models m = MakeTinyModels(10, 3);
   m.wm.set_scaler(ActionScaler(Eigen::VectorXf::Zero(2), Eigen::VectorXf::Ones(2)));
   return m;
 }

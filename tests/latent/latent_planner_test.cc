@@ -5,28 +5,14 @@
 #include "common/planning/mppi/mppi_planner.h"
 #include "common/planning/prior_fusion.h"
 #include "common/util/random.h"
+#include "tests/testing/tiny_models.h"
 
 namespace prism {
 namespace {
 
-struct Models {
-  WorldModel wm;
-  PriorHead prior;
-};
+using Models = TinyModels;
 
-Models Make() {
-  WorldModelConfig wc;
-  wc.image_size = 16;
-  wc.embed_dim = 8;
-  wc.encoder_channels = {4};
-  wc.projector_hidden = 8;
-  wc.predictor_hidden = 16;
-  wc.history = 2;
-  PriorHeadConfig pc;
-  pc.embed_dim = 8;
-  pc.hidden = 16;
-  return {*WorldModel::Random(wc, 1), *PriorHead::Random(pc, 2)};
-}
+Models Make() { return MakeTinyModels(16, 2); }
 
 PlannerConfig Small() {
   PlannerConfig c;

@@ -17,6 +17,7 @@
 #include "common/nn/world_model.h"
 #include "common/tasks/task.h"
 #include "tests/server/harness.h"
+#include "tests/testing/tiny_models.h"
 
 namespace prism::testing {
 namespace {
@@ -241,22 +242,13 @@ TEST_F(EndToEnd, ServerKilledMidSweepLosesNothing) {
   EXPECT_EQ(w->WaitFor(std::chrono::seconds(20)), 0);
 }
 
-// Writes a random pusht world model (16 px, an identity action scaler) as model set <root>/<name>; returns the
-// set digest the workers should report.
+// Writes a tiny random pusht world model (an identity action scaler) as model set <root>/<name>; returns the set
+// digest the workers should report.
 std::string WriteModelSet(const std::string& root, const std::string& name, uint64_t seed) {
-  WorldModelConfig c = *WorldModelConfig::ForTask("pusht");
-  c.image_size = kImageSize;
-  c.encoder_channels = {8, 16};
-  c.embed_dim = 16;
-  c.projector_hidden = 32;
-  c.action_hidden = 16;
-  c.action_embed = 8;
-  c.predictor_hidden = 32;
-  auto wm = WorldModel::Random(c, seed);
-  EXPECT_TRUE(wm.ok()) << wm.status().ToString();
-  wm->set_scaler(ActionScaler::Identity(2));
+  WorldModel wm = MakeTinyModels(kImageSize, 3, seed).wm;
+  wm.set_scaler(ActionScaler::Identity(2));
   std::filesystem::create_directories(root + "/" + name);
-  EXPECT_TRUE(wm->Save(root + "/" + name + "/wm.safetensors").ok());
+  EXPECT_TRUE(wm.Save(root + "/" + name + "/wm.safetensors").ok());
   auto d = contract::DigestModelSet(root + "/" + name);
   EXPECT_TRUE(d.ok());
   return d.ok() ? d->sha256 : "";

@@ -62,6 +62,28 @@ TEST(CheckpointDir, StateJsonIsTheCommitPointAndOldGenerationsGo) {
   fs::remove_all(d);
 }
 
+TEST(CheckpointDir, ANewObjectOnTheFolderContinuesItsGeneration) {
+  const fs::path d = TempDir("resume");
+  const std::string dir = (d / "x.ckpt").string();
+  torch::nn::Linear a(3, 2), b(3, 2);
+  {
+    CheckpointDir first("train-test", dir);
+    ASSERT_TRUE(first.Save({CheckpointDir::Of("model", a)}, {{"step", 1}}).ok());
+    ASSERT_TRUE(first.Save({CheckpointDir::Of("model", a)}, {{"step", 2}}).ok());
+  }
+  CheckpointDir resumed("train-test", dir);  // a later process (--resume)
+  SetFirstWeight(a, 5.0f);
+  ASSERT_TRUE(resumed.Save({CheckpointDir::Of("model", a)}, {{"step", 3}}).ok());
+  EXPECT_TRUE(fs::exists(dir + "/model.3.pt"));
+  EXPECT_FALSE(fs::exists(dir + "/model.2.pt"));
+  auto st = resumed.ReadState();
+  ASSERT_TRUE(st.ok());
+  EXPECT_EQ((*st)["checkpoint_generation"], 3);
+  ASSERT_TRUE(resumed.Load(*st, {CheckpointDir::Of("model", b)}).ok());
+  EXPECT_EQ(FirstWeight(b), 5.0f);
+  fs::remove_all(d);
+}
+
 TEST(CheckpointDir, ReadsFoldersFromBeforeGenerations) {
   const fs::path d = TempDir("legacy");
   const std::string dir = (d / "x.ckpt").string();
