@@ -15,7 +15,7 @@ namespace prism::experiments {
 std::string ModelDigest(const std::string& dir) {
   uint64_t h = kFnvOffset;
   bool any = false;
-  for (const char* f : {"/wm.safetensors", "/prior.safetensors"}) any |= HashFile(dir + f, &h);
+  for (const char* f : {"/wm.safetensors", "/prior.safetensors", "/dp.safetensors"}) any |= HashFile(dir + f, &h);
   return any ? Hex12(h) : "absent";
 }
 

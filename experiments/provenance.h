@@ -7,8 +7,8 @@
 
 namespace prism::experiments {
 
-// FNV-1a 64 of wm.safetensors and prior.safetensors in `dir`, as 12 hex digits; "absent" when
-// neither file exists.
+// FNV-1a 64 of wm.safetensors, prior.safetensors and dp.safetensors in `dir` (those present), as 12 hex
+// digits; "absent" when none exists.
 std::string ModelDigest(const std::string& dir);
 
 // FNV-1a 64 of the running executable (/proc/self/exe), 12 hex digits: names the code that runs the

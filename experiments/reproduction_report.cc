@@ -279,8 +279,9 @@ void WriteMainResult(const ReportInputs& in, const OutcomeTable& t, const json& 
   const std::vector<std::string> main_methods =
       dp ? std::vector<std::string>{"bc", "dp", "mppi", "prism_mppi"} : std::vector<std::string>{"bc", "mppi", "prism_mppi"};
   md << "## 1. Main result (paper Table 1)\n\n" << SuccessTable(t, paper, main_methods);
-  md << (dp ? "\nDiffusion Policy (method `dp`): a goal-conditioned UNet1D over 25-step action chunks on the frozen world "
-              "model's embeddings, 10 DDIM steps per chunk (the paper's has its own 224 px image encoder and 19.3 M "
+  md << (dp ? "\nDiffusion Policy (method `dp`): a goal-conditioned UNet1D over 28-step action chunks on the frozen world "
+              "model's embeddings, 10 DDIM steps per chunk, the first `execute` steps of each chunk run (the shipped "
+              "files: 8; models/<task>/card.md) (the paper's has its own 224 px image encoder and 19.3 M "
               "parameters; docs/MODELS.md). The DINO-WM-style encoder ablation of the paper's Table 1 is not part of this system.\n\n"
             : "\nDiffusion Policy (method `dp`) was not in this run; the DINO-WM-style encoder ablation of the paper's Table 1 "
               "is not part of this system.\n\n");

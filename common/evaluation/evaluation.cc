@@ -56,10 +56,16 @@ Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const 
     *recording = Episode();
     recording->image_size = data.image_size();
   }
-  const int every = std::max(1, policy.observe_every());
+  const int every = std::max(1, policy.observe_every()), window = std::max(1, policy.observations_read());
+  // Whether the observation at step t (a multiple of `every`) is one the next Act reads (policy.h): that Act comes
+  // at step t + the actions left, within the budget, and fewer than `window` observations come after t up to it.
+  auto read = [&](int t) {
+    const int act_at = t + static_cast<int>(actions.cols() - std::min(next, actions.cols()));
+    return act_at < protocol.budget && act_at / every - t / every < window;
+  };
   double plan_ms_total = 0, prior_ms_total = 0;
   for (int t = 0; t < protocol.budget; ++t) {
-    if (size > 0 && t % every == 0) {
+    if (size > 0 && t % every == 0 && read(t)) {
       if (t == 0 && protocol.stored_frames) PRISM_RETURN_IF_ERROR(data.ReadImage(sg.start_row, &obs));
       else PRISM_RETURN_IF_ERROR(task.Render(size, &obs));
       PRISM_RETURN_IF_ERROR(policy.Observe(obs));

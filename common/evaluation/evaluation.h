@@ -2,8 +2,9 @@
 //
 // RunEpisode follows protocol.h exactly: reset, set the start state, render the
 // goal image from the goal state, then loop until the budget: observe every
-// B steps, ask the policy for actions when its last plan is used up, step, test
-// success (latched; the episode ends at the first success).
+// B steps (rendering only the observations the next plan call reads: policy.h),
+// ask the policy for actions when its last plan is used up, step, test success
+// (latched; the episode ends at the first success).
 // RunEvaluation runs episodes [first_episode, first_episode + episodes) of one
 // seed on `threads` threads; records are identical for any thread count because
 // episode i depends only on (seed, i).

@@ -23,6 +23,7 @@ class DpPolicy final : public Policy {
 
   int image_size() const override { return model_->config().image_size; }
   int observe_every() const override { return dp_->config().execute; }
+  int observations_read() const override { return 1; }  // only z_t
   Status Begin(const EpisodeGoal& goal, uint64_t episode_key) override;
   Status Observe(const Image& observation) override;
   Status Act(const Task& task, int call_index, Eigen::MatrixXf* actions, ActStats* stats) override;

@@ -46,12 +46,15 @@ Status LatentPolicy::Begin(const EpisodeGoal& goal, uint64_t episode_key) {
   return model_->Encode(goal.image, &enc_ws_, &goal_);
 }
 
+int LatentPolicy::observations_read() const {
+  return planner_->config().observed_history > 0 ? std::min(planner_->config().observed_history, model_->config().history)
+                                                 : model_->config().history;
+}
+
 Status LatentPolicy::Observe(const Image& observation) {
   PRISM_RETURN_IF_ERROR(model_->Encode(observation, &enc_ws_, &z_));
   seen_.push_back(z_);
-  const int keep = planner_->config().observed_history > 0
-                       ? std::min(planner_->config().observed_history, model_->config().history)
-                       : model_->config().history;
+  const int keep = observations_read();
   while (static_cast<int>(seen_.size()) > keep) seen_.pop_front();
   return Status::Ok();
 }

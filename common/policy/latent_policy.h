@@ -39,6 +39,7 @@ class LatentPolicy final : public Policy {
 
   int image_size() const override { return model_->config().image_size; }
   int observe_every() const override { return model_->config().action_block; }
+  int observations_read() const override;  // the embeddings kept: planner.observed_history, else the model's history
   Status Begin(const EpisodeGoal& goal, uint64_t episode_key) override;
   Status Observe(const Image& observation) override;
   Status Act(const Task& task, int call_index, Eigen::MatrixXf* actions, ActStats* stats) override;

@@ -173,7 +173,8 @@ json OutcomeTable::ToJson() const {
                      {"outcomes", seeds}, {"ms_per_plan", c.ms_per_plan}, {"prior_ms_per_plan", c.prior_ms_per_plan},
                      {"models_sha256", c.models_sha256}});
   }
-  return {{"format", "prism-outcomes-v1"}, {"cells", cells}};
+  // The determinism check's counts travel with the outcomes, so a document rebuilt from them (--from) reports it.
+  return {{"format", "prism-outcomes-v1"}, {"cells", cells}, {"repeats", repeats_}, {"conflicts", conflicts_}};
 }
 
 StatusOr<OutcomeTable> OutcomeTable::FromJson(const json& j) {
@@ -197,6 +198,8 @@ StatusOr<OutcomeTable> OutcomeTable::FromJson(const json& j) {
       cell.prior_ms_per_plan = c.value("prior_ms_per_plan", std::vector<double>{});
       for (const auto& d : c.value("models_sha256", std::vector<std::string>{})) cell.models_sha256.insert(d);
     }
+    t.repeats_ = j.value("repeats", 0);  // absent in documents written before the counts were kept
+    t.conflicts_ = j.value("conflicts", 0);
   } catch (const std::exception& e) {
     return InvalidArgument(std::string("outcomes document: ") + e.what());
   }

@@ -86,7 +86,8 @@ class OutcomeTable {
   int conflicts() const { return conflicts_; }
 
   // Compact, exact serialisation: per cell and seed a string of '1'/'0'/'.' by episode index
-  // (format prism-outcomes-v1; an absent K or s is written as 0, as in every earlier document).
+  // (format prism-outcomes-v1; an absent K or s is written as 0, as in every earlier document), and the
+  // determinism check's "repeats" and "conflicts" (0 when a document lacks them).
   nlohmann::json ToJson() const;
   static StatusOr<OutcomeTable> FromJson(const nlohmann::json& j);
 

@@ -61,6 +61,71 @@ class RecordingPolicy final : public Policy {
   std::vector<Image> seen;
 };
 
+// Records the order of Observe and Act calls: "O" and "A".
+class EventPolicy final : public Policy {
+ public:
+  EventPolicy(int every, int read, int chunk) : every_(every), read_(read), chunk_(chunk) {}
+  int image_size() const override { return 10; }
+  int observe_every() const override { return every_; }
+  int observations_read() const override { return read_; }
+  Status Begin(const EpisodeGoal&, uint64_t) override { return Status::Ok(); }
+  Status Observe(const Image&) override {
+    events += "O";
+    return Status::Ok();
+  }
+  Status Act(const Task&, int, Eigen::MatrixXf* actions, ActStats*) override {
+    events += "A";
+    *actions = Eigen::MatrixXf::Zero(2, chunk_);
+    return Status::Ok();
+  }
+  std::string events;
+
+ private:
+  int every_, read_, chunk_;
+};
+
+TEST(EpisodeRunner, RendersOnlyTheObservationsTheNextActReads) {
+  const std::string path = WriteMarkedDataset("prism_observe_window.h5", 4);
+  auto ds = EpisodeDataset::Open(path);
+  ASSERT_TRUE(ds.ok());
+  EvalProtocol p;  // budget 50; zero actions never reach the goal, so every episode runs all 50 steps
+  p.goal_offset = 3;  // the point task's expert episodes are short
+  auto pairs = ChooseStartGoals(**ds, p, 0, 1);
+  ASSERT_TRUE(pairs.ok()) << pairs.status().ToString();
+  struct Case {
+    int every, read, chunk;
+    std::string want;
+  };
+  // every 5, chunks of 25: Acts at 0 and 25. Reading 3: the observations at 15, 20, 25 before the second Act, none
+  // after it (the next Act, at 50, is past the budget). Reading all: every 5 steps up to the last Act.
+  for (const Case& c : {Case{5, 3, 25, "OAOOOA"}, Case{5, 1, 25, "OAOA"},
+                        Case{5, std::numeric_limits<int>::max(), 25, "OAOOOOOA"}, Case{8, 1, 8, "OAOAOAOAOAOAOA"},
+                        Case{5, 3, 5, "OAOAOAOAOAOAOAOAOAOA"}}) {
+    PointTask task;
+    EventPolicy policy(c.every, c.read, c.chunk);
+    EpisodeRecord r;
+    ASSERT_TRUE(RunEpisode(task, policy, **ds, (*pairs)[0], p, 9, &r).ok());
+    ASSERT_EQ(r.steps, 50);
+    EXPECT_EQ(policy.events, c.want) << "every " << c.every << " read " << c.read << " chunk " << c.chunk;
+  }
+  std::filesystem::remove(path);
+}
+
+// A world-model policy whose observations_read() is left at "every observation": the episodes it runs must be the
+// ones the policy runs with the runner skipping what it does not read.
+class ReadsEverything final : public Policy {
+ public:
+  explicit ReadsEverything(Policy* p) : p_(p) {}
+  int image_size() const override { return p_->image_size(); }
+  int observe_every() const override { return p_->observe_every(); }
+  Status Begin(const EpisodeGoal& g, uint64_t k) override { return p_->Begin(g, k); }
+  Status Observe(const Image& o) override { return p_->Observe(o); }
+  Status Act(const Task& t, int i, Eigen::MatrixXf* a, ActStats* s) override { return p_->Act(t, i, a, s); }
+
+ private:
+  Policy* p_;
+};
+
 TEST(ProtocolSwitches, StoredFramesGiveTheDatasetsBytesAndHeldoutReRenders) {
   const std::string path = WriteMarkedDataset("prism_protocol_frames.h5", 4);
   auto ds = EpisodeDataset::Open(path);
@@ -245,6 +310,45 @@ TEST(ProtocolSwitches, ShiftWarmStartFusesThePreviousTailWithTheNextPrior) {
     ASSERT_TRUE((*policy)->Act(task, 0, &actions, nullptr).ok());
     EXPECT_EQ((*policy)->last_plan(), first) << "shift " << shift;
   }
+}
+
+TEST(EpisodeRunner, SkippingUnreadObservationsLeavesWorldModelEpisodesUnchanged) {
+  Models m = MakeModels();
+  const std::string path = WriteMarkedDataset("prism_observe_same.h5", 6);
+  auto ds = EpisodeDataset::Open(path);
+  ASSERT_TRUE(ds.ok());
+  EvalProtocol p;
+  p.goal_offset = 3;
+  auto pairs = ChooseStartGoals(**ds, p, 3, 4);
+  ASSERT_TRUE(pairs.ok()) << pairs.status().ToString();
+  int plan_calls = 0;
+  for (int observed : {0, 1}) {
+    PlannerConfig c;
+    c.samples = 8;
+    c.iterations = 2;
+    c.receding_horizon = 2;  // chunks of 10 steps: Acts at 0, 10, 20, ...
+    c.observed_history = observed;
+    PointTask task;
+    auto skipping = LatentPolicy::Create(Method::kMppi, c, &m.wm, nullptr, &task);
+    auto all = LatentPolicy::Create(Method::kMppi, c, &m.wm, nullptr, &task);
+    ASSERT_TRUE(skipping.ok() && all.ok());
+    ReadsEverything reads_all(all->get());
+    for (size_t e = 0; e < pairs->size(); ++e) {
+      EpisodeRecord a, b;
+      PointTask t1, t2;
+      ASSERT_TRUE(RunEpisode(t1, **skipping, **ds, (*pairs)[e], p, 40 + e, &a).ok());
+      ASSERT_TRUE(RunEpisode(t2, reads_all, **ds, (*pairs)[e], p, 40 + e, &b).ok());
+      EXPECT_EQ(a.steps, b.steps);
+      EXPECT_EQ(a.plan_calls, b.plan_calls);
+      plan_calls += a.plan_calls;
+      EXPECT_EQ(a.success, b.success);
+      EXPECT_EQ(a.final_distance, b.final_distance) << "observed " << observed << " episode " << e;
+      EXPECT_EQ((*skipping)->last_history(), (*all)->last_history());
+      EXPECT_EQ((*skipping)->last_plan(), (*all)->last_plan());
+    }
+  }
+  EXPECT_GT(plan_calls, 2 * 2 * 4);  // some episodes replan more than once, so some observations were skipped
+  std::filesystem::remove(path);
 }
 
 }  // namespace

@@ -5,12 +5,14 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <fstream>
 
 #include "common/contract/episode_record.h"
 #include "common/contract/job_spec.h"
 #include "common/results/outcomes.h"
 #include "experiments/experiment_file.h"
 #include "experiments/nightly.h"
+#include "experiments/provenance.h"
 #include "experiments/reproduction_report.h"
 #include "experiments/svg_plot.h"
 #include "server/job_store.h"
@@ -124,7 +126,24 @@ TEST(Outcomes, RepeatsAreCheckedAndJsonRoundTrips) {
     EXPECT_EQ(d->success, c.success);
     EXPECT_EQ(d->ms_per_plan, c.ms_per_plan);
   }
+  EXPECT_EQ(back->repeats(), t.repeats());  // the determinism check survives a rebuild from the file
+  EXPECT_EQ(back->conflicts(), 1);
   EXPECT_FALSE(OutcomeTable::FromJson(json{{"cells", json::array()}}).ok());
+}
+
+TEST(Provenance, ModelDigestCoversTheDiffusionPolicyFile) {
+  const std::filesystem::path d = std::filesystem::temp_directory_path() / "prism_model_digest";
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  EXPECT_EQ(ModelDigest(d.string()), "absent");
+  std::ofstream(d / "wm.safetensors") << "wm";
+  const std::string wm_only = ModelDigest(d.string());
+  std::ofstream(d / "dp.safetensors") << "dp";
+  const std::string with_dp = ModelDigest(d.string());
+  std::ofstream(d / "dp.safetensors") << "dp2";
+  EXPECT_NE(wm_only, with_dp);  // stored dp cells are reused only for the same dp file
+  EXPECT_NE(with_dp, ModelDigest(d.string()));
+  std::filesystem::remove_all(d);
 }
 
 OutcomeTable NightlyRun(double prism_rate) {
