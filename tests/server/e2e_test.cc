@@ -3,6 +3,7 @@
 // planner settings on a tiny evaluation set made here with Collect(). Results
 // are checked episode by episode against a direct in-process RunEvaluation.
 #include <gtest/gtest.h>
+#include <hdf5.h>
 #include <sqlite3.h>
 
 #include <algorithm>
@@ -14,6 +15,7 @@
 #include "common/contract/model_ref.h"
 #include "common/dataset/collect.h"
 #include "common/evaluation/evaluation.h"
+#include "common/nn/model_bundle.h"
 #include "common/nn/world_model.h"
 #include "common/tasks/task.h"
 #include "tests/server/harness.h"
@@ -322,6 +324,94 @@ TEST_F(EndToEnd, ModelSetsAreNamedDigestedPinnedAndMixingIsFlagged) {
   EXPECT_EQ(http.Get(sweeps + std::to_string(mixed)).Json()["model_digests"].size(), 2u);
   second->Signal(SIGTERM);
   EXPECT_EQ(second->WaitFor(std::chrono::seconds(20)), 0) << second->Log();
+}
+
+// A copy of the evaluation set in `dst_dir` whose stored frames are inverted: no re-render gives these bytes, so
+// only an episode that reads the stored frames sees them.
+std::string WriteInvertedCopy(const std::string& src_dir, const std::string& dst_dir) {
+  std::filesystem::create_directories(dst_dir);
+  const std::string dst = dst_dir + "/pusht-eval.h5";
+  std::filesystem::copy_file(src_dir + "/pusht-eval.h5", dst, std::filesystem::copy_options::overwrite_existing);
+  const hid_t f = H5Fopen(dst.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  const hid_t d = H5Dopen2(f, "pixels", H5P_DEFAULT);
+  const hid_t space = H5Dget_space(d);
+  std::vector<uint8_t> px(static_cast<size_t>(H5Sget_simple_extent_npoints(space)));
+  EXPECT_GE(H5Dread(d, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, px.data()), 0);
+  for (auto& b : px) b = static_cast<uint8_t>(255 - b);
+  EXPECT_GE(H5Dwrite(d, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, px.data()), 0);
+  H5Sclose(space);
+  H5Dclose(d);
+  H5Fclose(f);
+  return dst;
+}
+
+// The reference protocol's stored frames (goal and first observation read from the evaluation set, whose frames are
+// the model's size) on two workers, one with two episode threads: the stored episodes are exactly a direct run's,
+// and the frames they read are the set's (inverted here, so a re-render would give other episodes).
+TEST_F(EndToEnd, StoredFramesOnTwoWorkersMatchADirectRun) {
+  const std::string root = dir_ + "/models", inverted_dir = dir_ + "/inverted-data";
+  WriteModelSet(root, "tiny", 3);
+  auto inverted = EpisodeDataset::Open(WriteInvertedCopy(data_dir_, inverted_dir));
+  ASSERT_TRUE(inverted.ok()) << inverted.status().ToString();
+  ServerProcess server(dir_, {"--lease-seconds", "10"});
+  ASSERT_TRUE(server.ready()) << server.Log();
+  Http http(server.url());
+  auto flags = [&](int threads) {
+    auto f = WorkerFlags(threads);
+    f[1] = inverted_dir;  // --data-dir
+    f.insert(f.end(), {"--models-dir", root});
+    return f;
+  };
+  auto w1 = StartWorker(server.url(), dir_, "w1", flags(2));
+  auto w2 = StartWorker(server.url(), dir_, "w2", flags(1));
+  json spec = ModelSweep("stored-frames", "tiny", 4);
+  spec["grid"]["seed"] = {0, 1};
+  spec["protocol"] = {{"stored_frames", true}};
+  Response sub = http.Post("/v1/sweeps", spec);
+  ASSERT_EQ(sub.status, 202) << sub.body;
+  const int64_t id = sub.Json()["id"];
+  ASSERT_EQ(WaitForSweep(http, id, std::chrono::seconds(120)).value("status", ""), "succeeded") << w1->Log() << w2->Log();
+  const json episodes = http.Get("/v1/sweeps/" + std::to_string(id) + "/episodes").Json()["episodes"];
+  ASSERT_EQ(episodes.size(), 8u);
+  auto models = ModelBundle::LoadFor(root + "/tiny", Method::kMppi);
+  ASSERT_TRUE(models.ok()) << models.status().ToString();
+  int differ_from_rerendered = 0;
+  for (int64_t seed : {0, 1}) {
+    EvalOptions o;
+    o.task = "pusht";
+    o.method = Method::kMppi;
+    ASSERT_TRUE(o.planner.ApplyJson(json{{"iterations", 1}, {"samples", 8}}).ok());
+    o.protocol.stored_frames = true;
+    o.seed = seed;
+    o.episodes = 4;
+    o.threads = 1;
+    o.progress = false;
+    auto direct = RunEvaluation(o, **inverted, *models);
+    ASSERT_TRUE(direct.ok()) << direct.status().ToString();
+    o.protocol.stored_frames = false;
+    auto rerendered = RunEvaluation(o, **inverted, *models);
+    ASSERT_TRUE(rerendered.ok()) << rerendered.status().ToString();
+    for (const auto& e : episodes) {
+      if (e["seed"] != seed) continue;
+      const int i = e["episode"].get<int>();
+      const EpisodeRecord& d = direct->records[i];
+      EXPECT_EQ(e["success"], d.success) << e.dump();
+      EXPECT_EQ(e["steps"], d.steps);
+      EXPECT_EQ(e["plan_calls"], d.plan_calls);
+      EXPECT_EQ(e["final_distance"].get<double>(), d.final_distance) << e.dump();
+      differ_from_rerendered += e["final_distance"].get<double>() != rerendered->records[i].final_distance;
+    }
+  }
+  EXPECT_GT(differ_from_rerendered, 0) << "the stored (inverted) frames changed no episode";
+  // Both workers took part.
+  const json jobs = http.Get("/v1/sweeps/" + std::to_string(id) + "/jobs").Json()["jobs"];
+  std::set<std::string> workers;
+  for (const auto& j : jobs) workers.insert(j["worker"].get<std::string>());
+  EXPECT_EQ(workers.size(), 2u);
+  w1->Signal(SIGTERM);
+  w2->Signal(SIGTERM);
+  EXPECT_EQ(w1->WaitFor(std::chrono::seconds(20)), 0) << w1->Log();
+  EXPECT_EQ(w2->WaitFor(std::chrono::seconds(20)), 0) << w2->Log();
 }
 
 // A payload that does not parse fails its job with the parser's message, and the worker lives on.
