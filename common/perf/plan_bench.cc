@@ -73,10 +73,6 @@ StatusOr<BenchModels> MakeBenchModels(const PlanBenchOptions& o) {
   return m;
 }
 
-}  // namespace
-
-namespace {
-
 // Per-call timings of one benchmark run.
 struct CallTimes {
   std::vector<double> total_ms, encode_ms, extra_ms;  // extra: what the call reports (prior + fusion for planners)

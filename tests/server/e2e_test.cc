@@ -297,7 +297,10 @@ TEST_F(EndToEnd, ModelSetsAreNamedDigestedPinnedAndMixingIsFlagged) {
   const json cell = http.Get(sweeps + std::to_string(named) + "/results").Json()["cells"][0];
   EXPECT_EQ(cell["models_sha256"], json::array({digest_a})) << cell.dump();
   EXPECT_EQ(cell["mixed_weights"], false);
-  for (const auto& e : http.Get(sweeps + std::to_string(named) + "/episodes").Json()["episodes"]) EXPECT_EQ(e["models_sha256"], digest_a);
+  // Kept in a variable: a range-for over a member of the temporary Json() would read freed memory.
+  const json named_episodes = http.Get(sweeps + std::to_string(named) + "/episodes").Json()["episodes"];
+  ASSERT_EQ(named_episodes.size(), 2u);
+  for (const auto& e : named_episodes) EXPECT_EQ(e["models_sha256"], digest_a);
 
   // A pin the worker's files do not match, and a set the worker does not have: the job fails, saying why.
   for (const auto& [id, why] : {std::pair{wrong, std::string("but the sweep pins " + digest_b)}, std::pair{missing, std::string("does not exist")}}) {
@@ -356,20 +359,23 @@ TEST_F(EndToEnd, StoredFramesOnTwoWorkersMatchADirectRun) {
   ServerProcess server(dir_, {"--lease-seconds", "10"});
   ASSERT_TRUE(server.ready()) << server.Log();
   Http http(server.url());
-  auto flags = [&](int threads) {
+  auto flags = [&](int threads, std::vector<std::string> more) {
     auto f = WorkerFlags(threads);
     f[1] = inverted_dir;  // --data-dir
     f.insert(f.end(), {"--models-dir", root});
+    f.insert(f.end(), more.begin(), more.end());
     return f;
   };
-  auto w1 = StartWorker(server.url(), dir_, "w1", flags(2));
-  auto w2 = StartWorker(server.url(), dir_, "w2", flags(1));
   json spec = ModelSweep("stored-frames", "tiny", 4);
   spec["grid"]["seed"] = {0, 1};
   spec["protocol"] = {{"stored_frames", true}};
   Response sub = http.Post("/v1/sweeps", spec);
   ASSERT_EQ(sub.status, 202) << sub.body;
   const int64_t id = sub.Json()["id"];
+  // Two workers for certain: the first runs one job and exits, the second (two episode threads) the rest.
+  auto w1 = StartWorker(server.url(), dir_, "w1", flags(1, {"--once"}));
+  EXPECT_EQ(w1->WaitFor(std::chrono::seconds(60)), 0) << w1->Log();
+  auto w2 = StartWorker(server.url(), dir_, "w2", flags(2, {}));
   ASSERT_EQ(WaitForSweep(http, id, std::chrono::seconds(120)).value("status", ""), "succeeded") << w1->Log() << w2->Log();
   const json episodes = http.Get("/v1/sweeps/" + std::to_string(id) + "/episodes").Json()["episodes"];
   ASSERT_EQ(episodes.size(), 8u);
@@ -403,14 +409,11 @@ TEST_F(EndToEnd, StoredFramesOnTwoWorkersMatchADirectRun) {
     }
   }
   EXPECT_GT(differ_from_rerendered, 0) << "the stored (inverted) frames changed no episode";
-  // Both workers took part.
   const json jobs = http.Get("/v1/sweeps/" + std::to_string(id) + "/jobs").Json()["jobs"];
-  std::set<std::string> workers;
-  for (const auto& j : jobs) workers.insert(j["worker"].get<std::string>());
-  EXPECT_EQ(workers.size(), 2u);
-  w1->Signal(SIGTERM);
+  std::map<std::string, int> jobs_of;
+  for (const auto& j : jobs) ++jobs_of[j["worker"].get<std::string>()];
+  EXPECT_EQ(jobs_of, (std::map<std::string, int>{{"w1", 1}, {"w2", 7}}));
   w2->Signal(SIGTERM);
-  EXPECT_EQ(w1->WaitFor(std::chrono::seconds(20)), 0) << w1->Log();
   EXPECT_EQ(w2->WaitFor(std::chrono::seconds(20)), 0) << w2->Log();
 }
 
