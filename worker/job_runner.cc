@@ -33,13 +33,12 @@ StatusOr<JobOutput> RunJob(const json& payload, EvalAssets& assets, int threads,
     models_used = loaded.ToJson();
   }
   JobOutput out;
-  for (int start = first; start < first + count; start += o.threads) {
-    if (interrupt && interrupt()) return Status(StatusCode::kUnavailable, "interrupted");
-    o.first_episode = start;
-    o.episodes = std::min(o.threads, first + count - start);
-    PRISM_ASSIGN_OR_RETURN(EvalResult r, RunEvaluation(o, *data, models));
-    for (const EpisodeRecord& rec : r.records) out.records.push_back(rec.ToJson());
-  }
+  if (interrupt && interrupt()) return Status(StatusCode::kUnavailable, "interrupted");
+  o.first_episode = first;
+  o.episodes = count;
+  o.interrupt = interrupt;
+  PRISM_ASSIGN_OR_RETURN(EvalResult r, RunEvaluation(o, *data, models));  // kUnavailable "interrupted" if stopped
+  for (const EpisodeRecord& rec : r.records) out.records.push_back(rec.ToJson());
   out.run = {{"eval_set", assets.Describe(*data)},  // the pair set (the training set under protocol pairs "train")
              {"protocol", o.protocol.ToJson()},
              {"threads", o.threads},

@@ -1,5 +1,6 @@
 #include "common/evaluation/evaluation.h"
 
+#include <atomic>
 #include <cmath>
 #include <chrono>
 #include <mutex>
@@ -156,7 +157,12 @@ StatusOr<EvalResult> RunEvaluation(const EvalOptions& o, const EpisodeDataset& d
   ProgressBar bar("eval " + o.task + " " + std::string(MethodName(o.method)), o.episodes, o.progress);
   std::mutex mu;
   int finished = 0, successes = 0;
+  std::atomic<bool> interrupted{false};
   ParallelFor(o.episodes, threads, [&](int i, int w) {
+    if (interrupted.load() || (o.interrupt && o.interrupt())) {
+      interrupted = true;
+      return;
+    }
     const int episode = o.first_episode + i;
     EpisodeRecord& r = result.records[i];
     r.episode = episode;
@@ -169,6 +175,7 @@ StatusOr<EvalResult> RunEvaluation(const EvalOptions& o, const EpisodeDataset& d
   });
   for (int i = 0; i < o.episodes; ++i)
     if (!errors[i].ok()) return errors[i].WithContext("episode " + std::to_string(o.first_episode + i));
+  if (interrupted) return Status(StatusCode::kUnavailable, "interrupted");
   int ok = 0, calls = 0;
   double ms = 0;
   for (const auto& r : result.records) {

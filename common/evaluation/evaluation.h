@@ -54,6 +54,10 @@ struct EvalOptions {
   bool progress = false;
   // Makes each thread's task; defaults to the registry's MakeTask(task, task_options). Tests inject fakes here.
   std::function<StatusOr<std::unique_ptr<Task>>()> make_task;
+  // Checked before each episode starts (from the episode threads: it must be thread-safe); once it returns true,
+  // no further episode starts and RunEvaluation returns kUnavailable "interrupted" (episodes already running
+  // finish first). Empty: never interrupted. A worker passes its stop flag, so one call runs a whole job.
+  std::function<bool()> interrupt;
 };
 
 struct EvalResult {

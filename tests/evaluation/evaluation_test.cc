@@ -2,6 +2,7 @@
 // runner, on a fake point task (no physics engine needed).
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -194,6 +195,40 @@ TEST(Evaluation, OracleSolvesThePointTaskAndRecordsAreThreadIndependent) {
   auto batch = RunEvaluation(o, **ds, ModelBundle{});
   ASSERT_TRUE(batch.ok());
   for (int i = 0; i < 4; ++i) EXPECT_EQ(batch->records[i].final_distance, one->records[4 + i].final_distance);
+  std::filesystem::remove(path);
+}
+
+TEST(Evaluation, OneCallMakesEachThreadsTaskOnceAndAnInterruptStopsTheNextEpisodes) {
+  const std::string path = WritePointDataset("prism_point_interrupt.h5", 20, 11);
+  auto ds = EpisodeDataset::Open(path);
+  ASSERT_TRUE(ds.ok());
+  EvalOptions o;
+  o.task = "point";
+  o.method = Method::kOracleMppi;
+  o.planner.samples = 16;
+  o.planner.iterations = 2;
+  o.protocol.goal_offset = 5;
+  o.protocol.budget = 10;
+  o.episodes = 6;
+  std::atomic<int> made{0}, asked{0};
+  o.make_task = [&]() -> StatusOr<std::unique_ptr<Task>> {
+    ++made;
+    return std::unique_ptr<Task>(new PointTask());
+  };
+  // A worker runs a whole job in one call: one task per thread, not one per episode.
+  auto all = RunEvaluation(o, **ds, ModelBundle{});
+  ASSERT_TRUE(all.ok()) << all.status().ToString();
+  EXPECT_EQ(made.load(), 1);
+  o.interrupt = [&] { return ++asked > 3; };  // three episodes start, then the stop flag is up
+  auto stopped = RunEvaluation(o, **ds, ModelBundle{});
+  EXPECT_EQ(stopped.status().code(), StatusCode::kUnavailable);
+  EXPECT_NE(stopped.status().message().find("interrupted"), std::string::npos) << stopped.status().ToString();
+  EXPECT_EQ(asked.load(), 4);  // asked before episodes 0..3; episode 3 and later never start
+  o.interrupt = [] { return false; };
+  o.threads = 2;
+  auto two = RunEvaluation(o, **ds, ModelBundle{});
+  ASSERT_TRUE(two.ok());
+  for (int i = 0; i < o.episodes; ++i) EXPECT_EQ(two->records[i].final_distance, all->records[i].final_distance);
   std::filesystem::remove(path);
 }
 

@@ -122,12 +122,19 @@ TEST_F(EndToEnd, TwoWorkersMatchADirectRun) {
   ServerProcess server(dir_, {"--lease-seconds", "10"});
   ASSERT_TRUE(server.ready()) << server.Log();
   Http http(server.url());
-  auto w1 = StartWorker(server.url(), dir_, "w1", WorkerFlags(2));
-  auto w2 = StartWorker(server.url(), dir_, "w2", WorkerFlags(1));
   Response sub = http.Post("/v1/sweeps", Sweep("e2e", {8, 16}, {0, 1}, 4, 2));
   ASSERT_EQ(sub.status, 202) << sub.body;
   const int64_t id = sub.Json()["id"];
   EXPECT_EQ(sub.Json()["jobs"], 8);
+  // Two workers for certain (started together, one could take every small job): the first (two episode
+  // threads) runs one job and exits, the second (one thread) runs the rest.
+  auto w1 = StartWorker(server.url(), dir_, "w1", [this] {
+    auto f = WorkerFlags(2);
+    f.push_back("--once");
+    return f;
+  }());
+  EXPECT_EQ(w1->WaitFor(std::chrono::seconds(60)), 0) << w1->Log();
+  auto w2 = StartWorker(server.url(), dir_, "w2", WorkerFlags(1));
   const json done = WaitForSweep(http, id, std::chrono::seconds(120));
   ASSERT_EQ(done.value("status", ""), "succeeded") << done.dump() << "\n" << w1->Log() << w2->Log();
   ExpectMatchesDirectRun(http, id, 16);
@@ -143,14 +150,12 @@ TEST_F(EndToEnd, TwoWorkersMatchADirectRun) {
   Response table = http.Get("/v1/sweeps/" + std::to_string(id) + "/results?format=text");
   EXPECT_EQ(table.status, 200);
   EXPECT_NE(table.body.find("oracle_mppi"), std::string::npos) << table.body;
-  // Both workers took part and both stop cleanly on SIGTERM.
+  // Both workers took part (w1 one job, w2 the other seven), and w2 stops cleanly on SIGTERM.
   const json jobs = http.Get("/v1/sweeps/" + std::to_string(id) + "/jobs").Json()["jobs"];
-  std::set<std::string> workers;
-  for (const auto& j : jobs) workers.insert(j["worker"].get<std::string>());
-  EXPECT_EQ(workers.size(), 2u);
-  w1->Signal(SIGTERM);
+  std::map<std::string, int> jobs_of;
+  for (const auto& j : jobs) ++jobs_of[j["worker"].get<std::string>()];
+  EXPECT_EQ(jobs_of, (std::map<std::string, int>{{"w1", 1}, {"w2", 7}}));
   w2->Signal(SIGTERM);
-  EXPECT_EQ(w1->WaitFor(std::chrono::seconds(20)), 0) << w1->Log();
   EXPECT_EQ(w2->WaitFor(std::chrono::seconds(20)), 0) << w2->Log();
 }
 
