@@ -148,23 +148,11 @@ StatusOr<SweepPlan> ValidateAndPlan(const json& spec, const SweepLimits& limits,
   contract::EvalProtocol protocol;
   if (spec.contains("protocol")) {
     const json& p = spec["protocol"];
-    std::string field;
+    std::vector<contract::EvalProtocol::FieldError> bad;
     if (!p.is_object()) {
       c.Fail("/protocol", "must be an object {mode, goal_offset, budget, ...}, got " + TypeName(p));
-    } else if (Status st = protocol.ApplyJson(p, &field); !st.ok()) {
-      // ApplyJson stops at the first bad field; check each field alone (on top of a valid mode) to report all.
-      const bool mode_ok = p.contains("mode") && contract::EvalProtocol().ApplyJson({{"mode", p["mode"]}}).ok();
-      bool reported = false;
-      for (const auto& [key, value] : p.items()) {
-        json one = {{key, value}};
-        if (key != "mode" && mode_ok) one["mode"] = p["mode"];
-        std::string f;
-        if (Status s1 = contract::EvalProtocol().ApplyJson(one, &f); !s1.ok()) {
-          c.Fail("/protocol/" + (f.empty() ? key : f), s1.message());
-          reported = true;
-        }
-      }
-      if (!reported) c.Fail(field.empty() ? "/protocol" : "/protocol/" + field, st.message());
+    } else if (!protocol.ApplyJson(p, &bad).ok()) {
+      for (const auto& e : bad) c.Fail(e.field.empty() ? "/protocol" : "/protocol/" + e.field, e.message);
     }
   }
 

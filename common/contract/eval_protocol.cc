@@ -45,51 +45,56 @@ std::string EvalProtocol::Mode() const {
   return "custom";
 }
 
-Status EvalProtocol::ApplyJson(const nlohmann::json& j, std::string* bad_field) {
-  if (bad_field) bad_field->clear();
-  if (!j.is_object()) return InvalidArgument("protocol must be a JSON object, got " + DescribeJson(j));
+Status EvalProtocol::ApplyJson(const nlohmann::json& j, std::vector<FieldError>* errors) {
+  std::vector<FieldError> found;
+  auto done = [&]() -> Status {
+    if (found.empty()) return Status::Ok();
+    const Status first = InvalidArgument(found.front().message);
+    if (errors) *errors = std::move(found);
+    return first;
+  };
+  if (!j.is_object()) {
+    found.push_back({"", "protocol must be a JSON object, got " + DescribeJson(j)});
+    return done();
+  }
   for (const auto& [k, v] : j.items())
-    if (!kFields.count(k)) {
-      if (bad_field) *bad_field = k;
-      return InvalidArgument("unknown protocol field '" + k + "' (known: " + std::string(kFieldList) + ")");
-    }
+    if (!kFields.count(k)) found.push_back({k, "unknown protocol field '" + k + "' (known: " + std::string(kFieldList) + ")"});
   EvalProtocol p = *this;
   auto fail = [&](const std::string& field, const std::string& what) {
-    if (bad_field) *bad_field = field;
-    return InvalidArgument("protocol." + field + " " + what + ", got " + DescribeJson(j[field]));
+    found.push_back({field, "protocol." + field + " " + what + ", got " + DescribeJson(j[field])});
   };
   // The preset first, so the other fields override it; goal_offset and budget are not part of it.
   if (j.contains("mode")) {
     const auto& m = j["mode"];
     const std::optional<EvalProtocol> preset = m.is_string() ? Preset(m.get<std::string>()) : std::nullopt;
-    if (!preset && m != "custom") return fail("mode", "must be \"heldout\", \"reference\" or \"custom\"");
-    if (preset) {  // "custom" (what ToJson writes for a mix) applies no preset: the fields say everything
+    if (!preset && m != "custom") {
+      fail("mode", "must be \"heldout\", \"reference\" or \"custom\"");
+    } else if (preset) {  // "custom" (what ToJson writes for a mix) applies no preset: the fields say everything
       const int g = p.goal_offset, b = p.budget;
       p = *preset;
       p.goal_offset = g, p.budget = b;
     }
   }
-  auto choice = [&](const char* field, const char* a, const char* b, bool* is_b) -> Status {
-    if (!j.contains(field)) return Status::Ok();
+  auto choice = [&](const char* field, const char* a, const char* b, bool* is_b) {
+    if (!j.contains(field)) return;
     const auto& v = j[field];
-    if (v.is_string() && (v == a || v == b)) {
+    if (v.is_string() && (v == a || v == b))
       *is_b = v == b;
-      return Status::Ok();
-    }
-    return fail(field, std::string("must be \"") + a + "\" or \"" + b + "\"");
+    else
+      fail(field, std::string("must be \"") + a + "\" or \"" + b + "\"");
   };
   bool train = p.pairs == PairSource::kTrainSet, shift = p.warm_start == WarmStart::kShift;
-  PRISM_RETURN_IF_ERROR(choice("pairs", "eval", "train", &train));
-  PRISM_RETURN_IF_ERROR(choice("warm_start", "reset", "shift", &shift));
+  choice("pairs", "eval", "train", &train);
+  choice("warm_start", "reset", "shift", &shift);
   p.pairs = train ? PairSource::kTrainSet : PairSource::kEvalSet;
   p.warm_start = shift ? WarmStart::kShift : WarmStart::kReset;
-  for (const char* field : {"stored_frames", "set_state_substep", "cem_std_floor"}) {
+  for (const auto& [field, dst] : {std::pair{"stored_frames", &p.stored_frames}, std::pair{"set_state_substep", &p.set_state_substep},
+                                   std::pair{"cem_std_floor", &p.cem_std_floor}}) {
     if (!j.contains(field)) continue;
-    if (!j[field].is_boolean()) return fail(field, "must be true or false");
-    const bool v = j[field].get<bool>();
-    if (std::string(field) == "stored_frames") p.stored_frames = v;
-    else if (std::string(field) == "set_state_substep") p.set_state_substep = v;
-    else p.cem_std_floor = v;
+    if (j[field].is_boolean())
+      *dst = j[field].get<bool>();
+    else
+      fail(field, "must be true or false");
   }
   struct IntField {
     const char* name;
@@ -101,12 +106,12 @@ Status EvalProtocol::ApplyJson(const nlohmann::json& j, std::string* bad_field) 
     if (!j.contains(f.name)) continue;
     FieldReader r(j, "protocol");
     const std::optional<int64_t> v = r.OptionalInt(f.name, f.lo, f.hi);
-    if (!r.status().ok()) {
-      if (bad_field) *bad_field = f.name;
-      return r.status();
-    }
-    if (v) *f.dst = static_cast<int>(*v);  // null: absent, as before the switches existed
+    if (!r.status().ok())
+      found.push_back({f.name, r.status().message()});
+    else if (v)
+      *f.dst = static_cast<int>(*v);  // null: absent, as before the switches existed
   }
+  if (!found.empty()) return done();
   *this = p;
   return Status::Ok();
 }

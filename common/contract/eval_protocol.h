@@ -31,6 +31,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -62,10 +63,16 @@ struct EvalProtocol {
   std::string Mode() const;
   bool SwitchesEqual(const EvalProtocol& o) const;
 
+  // One bad field of a protocol object: its name ("" when the value is not an object) and the message.
+  struct FieldError {
+    std::string field;
+    std::string message;
+  };
   // Applies the fields present in `j` on top of *this (see the header comment); unknown keys,
-  // wrong types and out-of-range values are errors naming the field, *this unchanged then. With
-  // `bad_field`, the offending field's name is written there ("" for a non-object).
-  Status ApplyJson(const nlohmann::json& j, std::string* bad_field = nullptr);
+  // wrong types and out-of-range values are errors naming the field, *this unchanged then. Every
+  // field is checked: the Status carries the first error, and `errors` (when given) receives all of
+  // them, in the order above (unknown keys first), so a caller can report every bad field at once.
+  Status ApplyJson(const nlohmann::json& j, std::vector<FieldError>* errors = nullptr);
   nlohmann::json ToJson() const;
 };
 

@@ -343,16 +343,28 @@ TEST(EvalProtocol, ErrorsNameTheFieldAndChangeNothing) {
   };
   for (const auto& [j, field] : cases) {
     EvalProtocol p;
-    std::string bad;
+    std::vector<EvalProtocol::FieldError> bad;
     const Status st = p.ApplyJson(j, &bad);
     EXPECT_FALSE(st.ok()) << j.dump();
-    EXPECT_EQ(bad, field) << j.dump() << ": " << st.message();
+    ASSERT_EQ(bad.size(), 1u) << j.dump();
+    EXPECT_EQ(bad[0].field, field) << j.dump() << ": " << st.message();
+    EXPECT_EQ(bad[0].message, st.message());
     EXPECT_NE(st.message().find(field), std::string::npos) << st.message();
     EXPECT_EQ(p.Mode(), "heldout");
     EXPECT_EQ(p.budget, 50);
   }
   EvalProtocol p;
   EXPECT_FALSE(p.ApplyJson(json::array()).ok());
+  // Every bad field is reported, in a fixed order, and the good ones change nothing either.
+  std::vector<EvalProtocol::FieldError> bad;
+  const Status st = p.ApplyJson({{"mode", "reference"}, {"pairs", "test"}, {"history", 99}, {"budget", 40}, {"substep", 1}}, &bad);
+  EXPECT_FALSE(st.ok());
+  std::vector<std::string> fields;
+  for (const auto& e : bad) fields.push_back(e.field);
+  EXPECT_EQ(fields, (std::vector<std::string>{"substep", "pairs", "history"}));
+  EXPECT_EQ(st.message(), bad[0].message);
+  EXPECT_EQ(p.Mode(), "heldout");
+  EXPECT_EQ(p.budget, 50);
 }
 
 }  // namespace
