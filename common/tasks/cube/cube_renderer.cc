@@ -18,6 +18,37 @@ std::mutex& MujocoGlMutex() {
 
 constexpr int kMaxGeoms = 200;  // the scene has ~25
 
+// Recycled GL contexts (see the header): a GL context with MuJoCo's render context for `model`, not current on
+// any thread. The pool is never destroyed, so no context is torn down during static destruction.
+struct PooledContext {
+  std::shared_ptr<const CubeModel> model;  // held, so a pooled context never outlives (or mismatches) its model
+  std::unique_ptr<OffscreenGl> gl;
+  mjrContext context;
+};
+constexpr size_t kMaxPooledContexts = 16;
+
+std::mutex& PoolMutex() {
+  static std::mutex mu;
+  return mu;
+}
+
+std::vector<std::unique_ptr<PooledContext>>& Pool() {
+  static auto* pool = new std::vector<std::unique_ptr<PooledContext>>();
+  return *pool;
+}
+
+std::unique_ptr<PooledContext> TakePooled(const CubeModel* model) {
+  std::lock_guard<std::mutex> lock(PoolMutex());
+  auto& pool = Pool();
+  for (auto it = pool.begin(); it != pool.end(); ++it)
+    if ((*it)->model.get() == model) {
+      std::unique_ptr<PooledContext> p = std::move(*it);
+      pool.erase(it);
+      return p;
+    }
+  return nullptr;
+}
+
 }  // namespace
 
 CubeRenderer::CubeRenderer(std::shared_ptr<const CubeModel> model) : cm_(std::move(model)) {
@@ -28,6 +59,18 @@ CubeRenderer::CubeRenderer(std::shared_ptr<const CubeModel> model) : cm_(std::mo
 }
 
 CubeRenderer::~CubeRenderer() {
+  if (context_made_ && gl_) {
+    gl_->Release();
+    std::lock_guard<std::mutex> lock(PoolMutex());
+    if (Pool().size() < kMaxPooledContexts) {
+      auto p = std::make_unique<PooledContext>();
+      p->model = cm_;
+      p->gl = std::move(gl_);
+      p->context = context_;
+      Pool().push_back(std::move(p));
+      context_made_ = false;
+    }
+  }
   if (context_made_ && gl_ && gl_->MakeCurrent().ok()) {
     std::lock_guard<std::mutex> lock(MujocoGlMutex());
     mjr_freeContext(&context_);
@@ -40,7 +83,14 @@ CubeRenderer::~CubeRenderer() {
 StatusOr<std::unique_ptr<CubeRenderer>> CubeRenderer::Create(std::shared_ptr<const CubeModel> model) {
   std::unique_ptr<CubeRenderer> r(new CubeRenderer(std::move(model)));
   const mjModel* m = r->cm_->model.get();
-  PRISM_ASSIGN_OR_RETURN(r->gl_, OffscreenGl::Create());
+  std::unique_ptr<PooledContext> pooled = TakePooled(r->cm_.get());
+  if (pooled) {
+    r->gl_ = std::move(pooled->gl);
+    r->context_ = pooled->context;
+    r->context_made_ = true;
+  } else {
+    PRISM_ASSIGN_OR_RETURN(r->gl_, OffscreenGl::Create());
+  }
   r->data_ = mj_makeData(m);
   mjv_makeScene(m, &r->scene_, kMaxGeoms);
   r->scene_.flags[mjRND_SHADOW] = 0;
@@ -49,6 +99,7 @@ StatusOr<std::unique_ptr<CubeRenderer>> CubeRenderer::Create(std::shared_ptr<con
   r->camera_.type = mjCAMERA_FIXED;
   r->camera_.fixedcamid = r->cm_->camera;
 
+  if (r->context_made_) return r;  // a recycled context: MuJoCo's render context for this model is in it
   PRISM_RETURN_IF_ERROR(r->gl_->MakeCurrent());
   Status status;
   {

@@ -7,6 +7,13 @@
 // picture is the scene's fixed camera "front". One renderer per task instance: its GL
 // context is made current for each Render() and released after, so the instance may
 // be used from any thread (one at a time).
+//
+// GL contexts are recycled: a destroyed renderer hands its GL context, with MuJoCo's render context for
+// its model, to a process-wide pool (at most 16), and the next renderer for the same model takes it
+// instead of making a new one. That skips context creation and, above all, llvmpipe's shader
+// compilation on a new context's first frame (120-300 ms here), which a worker used to pay once per
+// job. A context draws the same bytes whoever used it before (every frame sets the state it needs).
+// Pooled contexts live until the process exits.
 #pragma once
 
 #include <memory>

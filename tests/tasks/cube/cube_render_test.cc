@@ -39,6 +39,25 @@ TEST(CubeRender, SameStateGivesSameBytes) {
   EXPECT_EQ(a.rgb, c.rgb);
 }
 
+TEST(CubeRender, RecycledContextsDrawTheSameBytes) {
+  // Each clone below takes the GL context the previous one gave back (cube_renderer.h), after it drew
+  // another state; every clone must still draw exactly what a fresh context draws.
+  auto task = NewTask(6);
+  Image expected;
+  ASSERT_TRUE(task->Render(64, &expected).ok()) << task->Render(64, &expected).ToString();
+  const TaskState state = task->GetState();
+  const float action[5] = {0.8f, 0.4f, -0.6f, 0.3f, -1.0f};
+  for (int round = 0; round < 4; ++round) {
+    std::unique_ptr<Task> clone = task->Clone();
+    for (int t = 0; t <= round; ++t) clone->Step(action);
+    Image other, again;
+    ASSERT_TRUE(clone->Render(96, &other).ok());  // another state and size first
+    ASSERT_TRUE(clone->SetState(state).ok());
+    ASSERT_TRUE(clone->Render(64, &again).ok());
+    EXPECT_EQ(again.rgb, expected.rgb) << "round " << round;
+  }
+}
+
 TEST(CubeRender, PictureChangesWhenTheCubeMoves) {
   auto task = NewTask(2);
   Image before, after;
