@@ -39,7 +39,7 @@ LocalClusterOptions MakeLocalClusterOptions(const std::string& db_path, int work
 class LocalCluster {
  public:
   static StatusOr<std::unique_ptr<LocalCluster>> Start(const LocalClusterOptions& options);
-  ~LocalCluster();  // stops the workers (finishing their sub-batch), then the server
+  ~LocalCluster();  // stops the workers (finishing the episodes they are running), then the server
   std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
 
  private:

@@ -1,8 +1,9 @@
 // Runs one job's episodes in-process with RunEvaluation.
 //
 // The job's episodes [first_episode, first_episode + episodes) of its seed run in
-// one RunEvaluation call on `threads` threads (so each job makes its tasks, GL
-// contexts and planners once, not once per episode); `interrupt` is checked before
+// one RunEvaluation call on `threads` threads (so each job makes its tasks and
+// planners once, not once per episode; Cube's GL contexts are recycled across jobs,
+// common/tasks/cube/cube_renderer.h); `interrupt` is checked before
 // each episode starts and stops the job early when it is set. Episode i of seed s
 // always gets EvalOptions.seed = s and index i, so records are identical for any
 // thread count, worker or retry.

@@ -46,9 +46,9 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::from_str(log_level));
 
   Worker worker(o);
-  // SIGTERM/SIGINT: finish the current sub-batch, release the lease, exit.
+  // SIGTERM/SIGINT: finish the episodes already running, release the lease, exit.
   auto watcher = prism::StopSignalWatcher::Start([&](int sig) {
-    spdlog::info("event=signal signal={} action=finish_batch_and_release", sig);
+    spdlog::info("event=signal signal={} action=finish_running_episodes_and_release", sig);
     worker.RequestStop();
   });
   if (!watcher.ok()) return 1;

@@ -4,11 +4,11 @@
 //     re-leased by the server after the lease expires.
 //   * Heartbeats run on their own thread every third of the lease. A 409 means
 //     the lease is gone (expired and re-leased, or the sweep was cancelled): the
-//     job is abandoned at the next sub-batch and its result is never sent.
+//     job is abandoned before its next episode starts and its result is never sent.
 //   * Network errors never lose a result: claim retries with back-off, and
 //     complete is retried until the server answers (or the lease is lost).
-//   * RequestStop() (SIGTERM): the current sub-batch finishes, the lease is
-//     released (the job goes straight back to the queue), the loop exits.
+//   * RequestStop() (SIGTERM): the episodes already running finish, no further one
+//     starts, the lease is released (the job goes straight back to the queue), the loop exits.
 #pragma once
 
 #include <atomic>

@@ -46,6 +46,7 @@ std::string EvalProtocol::Mode() const {
 }
 
 Status EvalProtocol::ApplyJson(const nlohmann::json& j, std::vector<FieldError>* errors) {
+  if (errors) errors->clear();
   std::vector<FieldError> found;
   auto done = [&]() -> Status {
     if (found.empty()) return Status::Ok();

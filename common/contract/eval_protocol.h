@@ -71,7 +71,8 @@ struct EvalProtocol {
   // Applies the fields present in `j` on top of *this (see the header comment); unknown keys,
   // wrong types and out-of-range values are errors naming the field, *this unchanged then. Every
   // field is checked: the Status carries the first error, and `errors` (when given) receives all of
-  // them, in the order above (unknown keys first), so a caller can report every bad field at once.
+  // them (unknown keys in key order, then mode, pairs, warm_start, stored_frames, set_state_substep,
+  // cem_std_floor, goal_offset, budget, history; cleared first), so a caller can report every bad field at once.
   Status ApplyJson(const nlohmann::json& j, std::vector<FieldError>* errors = nullptr);
   nlohmann::json ToJson() const;
 };

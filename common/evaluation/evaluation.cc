@@ -157,8 +157,11 @@ StatusOr<EvalResult> RunEvaluation(const EvalOptions& o, const EpisodeDataset& d
   ProgressBar bar("eval " + o.task + " " + std::string(MethodName(o.method)), o.episodes, o.progress);
   std::mutex mu;
   int finished = 0, successes = 0;
-  std::atomic<bool> interrupted{false};
+  // No episode starts once one has failed or the caller interrupts. Episodes start in index order, so every
+  // episode below a failed one has run and the lowest-index error reported below is the same on any thread count.
+  std::atomic<bool> interrupted{false}, failed{false};
   ParallelFor(o.episodes, threads, [&](int i, int w) {
+    if (failed.load()) return;
     if (interrupted.load() || (o.interrupt && o.interrupt())) {
       interrupted = true;
       return;
@@ -168,6 +171,7 @@ StatusOr<EvalResult> RunEvaluation(const EvalOptions& o, const EpisodeDataset& d
     r.episode = episode;
     errors[i] = RunEpisode(*tasks[w], *policies[w], data, all[episode], o.protocol,
                            DeriveKey({o.seed, static_cast<uint64_t>(episode)}), &r);
+    if (!errors[i].ok()) failed = true;
     std::lock_guard lock(mu);
     ++finished;
     successes += r.success;

@@ -226,8 +226,10 @@ TEST(Evaluation, OneCallMakesEachThreadsTaskOnceAndAnInterruptStopsTheNextEpisod
   EXPECT_EQ(asked.load(), 4);  // asked before episodes 0..3; episode 3 and later never start
   o.interrupt = [] { return false; };
   o.threads = 2;
+  made = 0;
   auto two = RunEvaluation(o, **ds, ModelBundle{});
   ASSERT_TRUE(two.ok());
+  EXPECT_EQ(made.load(), 2);  // one per thread, not one per episode
   for (int i = 0; i < o.episodes; ++i) EXPECT_EQ(two->records[i].final_distance, all->records[i].final_distance);
   std::filesystem::remove(path);
 }

@@ -12,8 +12,8 @@ namespace {
 // MuJoCo loads GL entry points into process-wide tables when it makes or frees a
 // render context; serialise those calls across threads.
 std::mutex& MujocoGlMutex() {
-  static std::mutex mu;
-  return mu;
+  static auto* mu = new std::mutex();  // never destroyed: a renderer may be destroyed during static destruction
+  return *mu;
 }
 
 constexpr int kMaxGeoms = 200;  // the scene has ~25
@@ -25,11 +25,11 @@ struct PooledContext {
   std::unique_ptr<OffscreenGl> gl;
   mjrContext context;
 };
-constexpr size_t kMaxPooledContexts = 16;
+constexpr size_t kMaxPooledContexts = 16;  // more episode threads than this make some contexts per job again
 
 std::mutex& PoolMutex() {
-  static std::mutex mu;
-  return mu;
+  static auto* mu = new std::mutex();  // never destroyed, like the pool
+  return *mu;
 }
 
 std::vector<std::unique_ptr<PooledContext>>& Pool() {
@@ -59,7 +59,7 @@ CubeRenderer::CubeRenderer(std::shared_ptr<const CubeModel> model) : cm_(std::mo
 }
 
 CubeRenderer::~CubeRenderer() {
-  if (context_made_ && gl_) {
+  if (poolable_ && context_made_ && gl_) {
     gl_->Release();
     std::lock_guard<std::mutex> lock(PoolMutex());
     if (Pool().size() < kMaxPooledContexts) {
@@ -88,6 +88,7 @@ StatusOr<std::unique_ptr<CubeRenderer>> CubeRenderer::Create(std::shared_ptr<con
     r->gl_ = std::move(pooled->gl);
     r->context_ = pooled->context;
     r->context_made_ = true;
+    r->poolable_ = true;  // it passed the checks below when it was made
   } else {
     PRISM_ASSIGN_OR_RETURN(r->gl_, OffscreenGl::Create());
   }
@@ -115,7 +116,8 @@ StatusOr<std::unique_ptr<CubeRenderer>> CubeRenderer::Create(std::shared_ptr<con
     }
   }
   r->gl_->Release();
-  if (!status.ok()) return status;
+  if (!status.ok()) return status;  // not poolable: the destructor frees it
+  r->poolable_ = true;
   return r;
 }
 

@@ -10,7 +10,7 @@
 //
 // GL contexts are recycled: a destroyed renderer hands its GL context, with MuJoCo's render context for
 // its model, to a process-wide pool (at most 16), and the next renderer for the same model takes it
-// instead of making a new one. That skips context creation and, above all, llvmpipe's shader
+// instead of making a new one (only contexts that passed Create's checks are pooled). That skips context creation and, above all, llvmpipe's shader
 // compilation on a new context's first frame (120-300 ms here), which a worker used to pay once per
 // job. A context draws the same bytes whoever used it before (every frame sets the state it needs).
 // Pooled contexts live until the process exits.
@@ -52,6 +52,7 @@ class CubeRenderer {
   mjvCamera camera_;
   mjrContext context_;
   bool context_made_ = false;
+  bool poolable_ = false;  // made (or recycled) and checked: may go back to the pool
   std::vector<unsigned char> bottom_up_;  // mjr_readPixels' row order
 };
 

@@ -41,7 +41,8 @@ TEST(CubeRender, SameStateGivesSameBytes) {
 
 TEST(CubeRender, RecycledContextsDrawTheSameBytes) {
   // Each clone below takes the GL context the previous one gave back (cube_renderer.h), after it drew
-  // another state; every clone must still draw exactly what a fresh context draws.
+  // another state; every clone must still draw exactly what a fresh context draws. (ctest runs each test
+  // in its own process, so `expected` comes from a freshly made context.)
   auto task = NewTask(6);
   Image expected;
   ASSERT_TRUE(task->Render(64, &expected).ok()) << task->Render(64, &expected).ToString();
