@@ -165,6 +165,9 @@ void RegisterTrain(CLI::App& app) {
       "train-predictor", "Stage 2: train the predictor and action encoder on cached latents of a frozen encoder");
   tp->add_option("--encoder", q->o.encoder, "stage-1 wm.safetensors: frozen encoder, action scaler, sizes")->required();
   tp->add_option("--init", q->o.init, "wm.safetensors whose predictor + action encoder start training (default: --encoder's)");
+  tp->add_option("--predictor-hidden", q->o.predictor_hidden,
+                 "predictor width; unlike the encoder file's, a fresh predictor of this width is trained (seeded by --seed)")
+      ->check(CLI::Range(1, 4096));
   tp->add_option("--data", q->o.data, "datasets (.h5), repeatable: the expert set, then planner sets")->required();
   tp->add_option("--out", q->o.out, "output wm.safetensors (curves .csv/.png and the .ckpt/ checkpoint go next to it)")->required();
   tp->add_option("--cache-dir", q->o.cache_dir, "latent caches (default: <out folder>/latents)");

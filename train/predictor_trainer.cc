@@ -151,9 +151,30 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
   StatusOr<nlohmann::json> prov_or = MetadataJson(enc_file, "provenance");
   const nlohmann::json stage1 = prov_or.ok() && prov_or->is_object() ? *prov_or : nlohmann::json::object();
   const uint64_t split_seed = o.split_seed >= 0 ? static_cast<uint64_t>(o.split_seed) : stage1.value("train_seed", uint64_t{0});
-  const WorldModelConfig c = eigen_wm.config();
+  if (o.predictor_hidden < 0) return InvalidArgument("train-predictor: --predictor-hidden must be > 0");
+  WorldModelConfig c = eigen_wm.config();
+  const bool widened = o.predictor_hidden > 0 && o.predictor_hidden != c.predictor_hidden;
+  if (widened) {
+    c.predictor_hidden = o.predictor_hidden;
+    torch::manual_seed(o.seed);  // the fresh predictor's initialisation (header)
+  }
   TorchWorldModel wm(c);
-  PRISM_RETURN_IF_ERROR(ImportSafetensors(*wm, enc_file));
+  if (!widened) {
+    PRISM_RETURN_IF_ERROR(ImportSafetensors(*wm, enc_file));
+  } else {  // everything but the predictor from the encoder file
+    TorchWorldModel stage1(eigen_wm.config());
+    PRISM_RETURN_IF_ERROR(ImportSafetensors(*stage1, enc_file));
+    torch::NoGradGuard ng;
+    for (auto& [dst, src] : std::vector<std::pair<torch::nn::Module*, torch::nn::Module*>>{
+             {wm->encoder.ptr().get(), stage1->encoder.ptr().get()},
+             {wm->projector.ptr().get(), stage1->projector.ptr().get()},
+             {wm->action_encoder.ptr().get(), stage1->action_encoder.ptr().get()}}) {
+      auto dst_params = dst->named_parameters();
+      for (const auto& p : src->named_parameters()) dst_params[p.key()].copy_(p.value());
+      auto dst_buffers = dst->named_buffers();
+      for (const auto& b : src->named_buffers()) dst_buffers[b.key()].copy_(b.value());
+    }
+  }
   if (!o.init.empty()) {
     PRISM_ASSIGN_OR_RETURN(SafetensorsFile init_file, SafetensorsFile::Load(o.init));
     TorchWorldModel init(c);
@@ -247,9 +268,10 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
   if (o.resume && ckpt.HasState()) {
     PRISM_ASSIGN_OR_RETURN(nlohmann::json st, ckpt.ReadState());
     if (st.value("total_steps", -1L) != total_steps || st.value("batch", -1) != o.batch || st.value("seed", uint64_t{0}) != o.seed ||
-        st.value("encoder_digest", std::string()) != enc_digest || st.value("data", nlohmann::json()) != nlohmann::json(o.data))
+        st.value("encoder_digest", std::string()) != enc_digest || st.value("data", nlohmann::json()) != nlohmann::json(o.data) ||
+        st.value("predictor_hidden", eigen_wm.config().predictor_hidden) != c.predictor_hidden)
       return FailedPrecondition("train-predictor: the checkpoint '" + ckpt.path() + "' was made with other options (windows, batch, seed, "
-                                "encoder or data); rerun without --resume to start over");
+                                "encoder, data or predictor width); rerun without --resume to start over");
     PRISM_RETURN_IF_ERROR(ckpt.Load(st, ckpt_items));
     step = st.at("step").get<long>();
     best = st.value("best", static_cast<double>(INFINITY));
@@ -267,6 +289,7 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
   auto save_checkpoint = [&]() -> Status {
     const nlohmann::json st = {{"step", step},          {"total_steps", total_steps}, {"batch", o.batch},
                          {"seed", o.seed},         {"encoder_digest", enc_digest}, {"data", o.data},
+                         {"predictor_hidden", c.predictor_hidden},
                          {"best", std::isfinite(best) ? nlohmann::json(best) : nlohmann::json(nullptr)},
                          {"best_step", best_step}, {"best_val", best_val},     {"evals", evals},
                          {"seconds", elapsed()}};
@@ -279,6 +302,8 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
                            {"encoder", o.encoder},
                            {"encoder_digest", enc_digest},
                            {"init", o.init.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.init)},
+                           {"predictor_hidden", c.predictor_hidden},
+                           {"fresh_predictor", widened},
                            {"sources", sources},
                            {"split_seed", split_seed},
                            {"train_seed", split_seed},

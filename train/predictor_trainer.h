@@ -29,6 +29,12 @@
 // from <out stem>.ckpt/ (model, optimiser, evaluation history), written at every
 // evaluation. The output file is the whole world model (frozen encoder + trained
 // predictor), loadable by the Eigen engine, with the provenance of both stages.
+//
+// A different predictor width (`predictor_hidden` > 0 and unlike the encoder file's): the
+// predictor starts from libtorch's default initialisation drawn from torch::manual_seed(seed)
+// (so the run stays a pure function of its options), the action encoder from the encoder file's
+// (its shape does not depend on the width); `init`, if given, must have the new width. The
+// output's config carries the new width.
 #pragma once
 
 #include <string>
@@ -43,6 +49,7 @@ namespace prism::train {
 struct PredictorTrainOptions {
   std::string encoder;            // stage-1 wm.safetensors (frozen encoder, scaler, sizes)
   std::string init;               // optional wm.safetensors whose predictor + action encoder start training
+  int predictor_hidden = 0;       // > 0: this predictor width (a fresh predictor if it differs from the encoder file's)
   std::vector<std::string> data;  // datasets (.h5); all must match the encoder's image size and action dim
   std::string out;                // output wm.safetensors; <stem>.csv/.png curves, <stem>.ckpt/ checkpoint
   std::string cache_dir;          // latent caches (default: <out's folder>/latents)

@@ -4,7 +4,8 @@
 #     epoch 1 and continued with --resume gives the same weights as an uninterrupted one;
 #   * train-predictor (stage 2 on cached latents) is bit-reproducible at one thread, reuses its
 #     latent cache, resumes bit-identically, leaves the encoder's tensors untouched, and a file it
-#     writes loads in the Eigen engine (prism eval runs with it);
+#     writes loads in the Eigen engine (prism eval runs with it); --predictor-hidden trains a fresh,
+#     seeded predictor of another width behind the same frozen encoder;
 #   * planner-data records the planner's executed steps as a dataset whose episode count, lengths
 #     and success agree with prism eval on the same pairs and seed.
 set -euo pipefail
@@ -77,6 +78,34 @@ jc, jd = json.load(open(f"{tmp}/s2c.json")), json.load(open(f"{tmp}/s2d.json"))
 assert jc["windows_seen"] == jd["windows_seen"] == 6400
 stop = json.load(open(f"{tmp}/s2c-stop.json"))
 assert stop["stopped_by_time_limit"] is True and stop["steps"] == 4, stop
+PY
+
+# A wider predictor (--predictor-hidden): fresh, seeded, the encoder untouched, loadable by the Eigen engine.
+$prism train-predictor "${s2[@]}" --predictor-hidden 48 --out "$tmp/s2w/wm.safetensors" > "$tmp/s2w.json"
+$prism train-predictor "${s2[@]}" --predictor-hidden 48 --out "$tmp/s2x/wm.safetensors" --cache-dir "$tmp/s2a/latents" > /dev/null
+$prism train-predictor "${s2[@]}" --predictor-hidden 48 --seed 9 --out "$tmp/s2y/wm.safetensors" --cache-dir "$tmp/s2a/latents" > /dev/null
+if $prism train-predictor "${s2[@]}" --predictor-hidden 48 --init "$tmp/s2a/wm.safetensors" --out "$tmp/s2z/wm.safetensors" \
+    --cache-dir "$tmp/s2a/latents" > /dev/null 2> "$tmp/err"; then
+  echo "an --init of another width accepted"; exit 1
+fi
+grep -q "init" "$tmp/err"
+mkdir -p "$tmp/mw"
+cp "$tmp/s2w/wm.safetensors" "$tmp/mw/wm.safetensors"
+$prism eval --task pusht --models "$tmp/mw" --data "$tmp/train.h5" --method mppi --K 8 --planner '{"iterations":2}' --seed 5 \
+  --episodes 2 --quiet --json > "$tmp/eval-w.json"
+python3 - "$tmp" <<'PY'
+import json, sys
+tmp = sys.argv[1]
+from safetensors_raw import header, tensors
+w, meta = tensors(f"{tmp}/s2w/wm.safetensors"), header(f"{tmp}/s2w/wm.safetensors")[1]
+x, y = tensors(f"{tmp}/s2x/wm.safetensors"), tensors(f"{tmp}/s2y/wm.safetensors")
+assert json.loads(meta["config"])["predictor_hidden"] == 48
+assert all(w[k] == x[k] for k in w), "a widened train-predictor is not deterministic at one thread"
+assert any(w[k] != y[k] for k in w if k.startswith("predictor.")), "--seed does not change the fresh predictor"
+enc = tensors(f"{tmp}/full/wm.safetensors")
+assert all(w[k] == enc[k] for k in enc if k.startswith(("encoder.", "projector."))), "widening changed the frozen encoder"
+assert json.loads(meta["provenance"])["fresh_predictor"] is True
+assert len(json.load(open(f"{tmp}/eval-w.json"))["episodes"]) == 2
 PY
 
 # The planner's own data, and prism eval on the same pairs.
