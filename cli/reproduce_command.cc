@@ -230,7 +230,7 @@ void RegisterReproduce(CLI::App& app) {
       ->check(CLI::Range(1, 100000));
   c->add_option("--train-episodes", a->train_episodes,
                 "episodes of a training set made here for the reference protocol's pairs (seed 0; 0: the shipped "
-                "models' sets: pusht 8500 (recipe v2), cube 1000 (v1); ShippedDataSets in common/dataset/collect.h)")
+                "models' sets: pusht 8500 (recipe v2), cube 5000 (v2); ShippedDataSets in common/dataset/collect.h)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000000));
   c->add_option("--from", a->from, "rebuild the document from this outcomes.json instead of running");

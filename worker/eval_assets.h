@@ -10,7 +10,7 @@
 // The same flags give the same file on every machine. An existing file whose seed,
 // episode count or recipe differs from the flags is refused (delete it or pass matching
 // flags). The defaults remake the shipped models' sets (ShippedDataSets in
-// common/dataset/collect.h: PushT recipe v2 with 8,500 training episodes, Cube v1 with 1,000).
+// common/dataset/collect.h: PushT recipe v2 with 8,500 training episodes, Cube v2 with 5,000).
 //
 // Models: a job names a model set (common/contract/model_ref.h), loaded from
 // <models_dir>/<name>/wm.safetensors (+ prior.safetensors when the method uses the

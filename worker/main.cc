@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"v1", "v2"}));
   app.add_option("--train-episodes", o.assets.train_episodes,
                  "episodes of a generated training set, which the reference protocol draws pairs from (0: the shipped "
-                 "models' set, pusht 8500, cube 1000; an existing one must match)")
+                 "models' set, pusht 8500, cube 5000; an existing one must match)")
       ->check(CLI::Range(0, 1000000))->capture_default_str();
   app.add_option("--train-seed", o.assets.train_seed, "seed of a generated training set")->capture_default_str();
   app.add_option("--train-recipe", o.assets.train_recipe,

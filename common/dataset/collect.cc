@@ -66,6 +66,9 @@ ShippedSets ShippedDataSets(const std::string& task) {
   if (task == "pusht") {
     s.train_episodes = 8500;
     s.train_recipe = s.eval_recipe = "v2";
+  } else if (task == "cube") {
+    s.train_episodes = 5000;
+    s.train_recipe = s.eval_recipe = "v2";
   } else {
     s.train_episodes = 1000;
     s.train_recipe = s.eval_recipe = "v1";

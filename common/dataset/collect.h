@@ -68,7 +68,8 @@ Status ApplyCollectRecipe(const std::string& recipe, CollectOptions* o);
 // The data sets the shipped models (models/<task>/, see their cards) were trained and are evaluated on: the
 // defaults of the sets workers generate (worker/eval_assets.h) and of the hints the CLI prints.
 //   pusht  training 8,500 episodes, seed 0, v2; evaluation 200 episodes, seed 1000, v2 (issue 12's models)
-//   cube   training 1,000 episodes, seed 0, v1; evaluation 200 episodes, seed 1000, v1
+//   cube   training 5,000 episodes, seed 0, v2; evaluation 200 episodes, seed 1000, v2 (issue 12's models;
+//          the training set is 1 M frames, ~70 min to collect on 2 cores, 1.7 GB)
 // An unknown task gets the v1 defaults (MakeTask names the error).
 struct ShippedSets {
   int train_episodes = 0;

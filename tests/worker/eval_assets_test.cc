@@ -93,17 +93,17 @@ TEST_F(PairSets, AnExistingTrainingSetThatDoesNotMatchTheFlagsIsRefused) {
 }
 
 TEST(AssetOptions, TrainingSetDefaultsAreTheShippedModelsSets) {
-  AssetOptions o;  // ShippedDataSets: PushT's v2 models, Cube's v1 models
+  AssetOptions o;  // ShippedDataSets: both tasks' v2 models (issue 12)
   EXPECT_EQ(o.TrainEpisodes("pusht"), 8500);
-  EXPECT_EQ(o.TrainEpisodes("cube"), 1000);
+  EXPECT_EQ(o.TrainEpisodes("cube"), 5000);
   EXPECT_EQ(o.TrainRecipe("pusht"), "v2");
   EXPECT_EQ(o.EvalRecipe("pusht"), "v2");
-  EXPECT_EQ(o.TrainRecipe("cube"), "v1");
-  EXPECT_EQ(o.EvalRecipe("cube"), "v1");
-  o.train_episodes = 7;
-  o.eval_recipe = "v2";
-  EXPECT_EQ(o.TrainEpisodes("cube"), 7);
+  EXPECT_EQ(o.TrainRecipe("cube"), "v2");
   EXPECT_EQ(o.EvalRecipe("cube"), "v2");
+  o.train_episodes = 7;
+  o.eval_recipe = "v1";
+  EXPECT_EQ(o.TrainEpisodes("cube"), 7);
+  EXPECT_EQ(o.EvalRecipe("cube"), "v1");
   EXPECT_EQ(ShippedDataSets("pusht").CollectCommand("pusht", true, "data/pusht-train.h5"),
             "prism collect --task pusht --episodes 8500 --seed 0 --recipe v2 --out data/pusht-train.h5");
 }
