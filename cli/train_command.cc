@@ -206,6 +206,10 @@ void RegisterTrain(CLI::App& app) {
   pr->add_option("--warmup", p->o.warmup_steps, "linear warm-up steps (paper: 1000)");
   pr->add_option("--horizon", p->o.horizon, "H plan-steps predicted (paper: 5)")->check(CLI::Range(1, 100));
   pr->add_option("--seed", p->o.seed, "training seed");
+  pr->add_option("--goal-offset-max", p->o.goal_offset_max,
+                 "0 (default, the paper): goal = the episode's final frame; N > 0: goal o ~ U[1, N] frames ahead "
+                 "(hindsight goals, an ablation; train/prior_trainer.h)")
+      ->check(CLI::Range(0, 100000));
   pr->add_option("--threads", p->o.threads, "threads")->check(CLI::Range(1, 256));
   pr->add_flag("--json", p->json, "print a JSON summary");
   pr->add_flag("--quiet", p->quiet, "no progress output");

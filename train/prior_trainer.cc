@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numeric>
+#include <algorithm>
 #include <random>
 
 #include "common/dataset/episode_dataset.h"
@@ -40,7 +41,9 @@ StatusOr<nlohmann::json> TrainPrior(const PriorTrainOptions& o) {
   const int64_t n = ds->frames();
   PRISM_ASSIGN_OR_RETURN(Eigen::MatrixXf feats, EncodeFrames(wm, *ds, o.threads, o.progress));
 
-  // 2. Samples: every start t whose next H*B actions are all valid; goal = the episode's final frame.
+  // 2. Samples: every start t whose next H*B actions are all valid; goal = the episode's final frame, or
+  //    (goal_offset_max > 0) the frame o ~ U[1, goal_offset_max] after t, clipped to the final frame.
+  if (o.goal_offset_max < 0) return InvalidArgument("train-prior: goal_offset_max must be >= 0");
   std::vector<int64_t> order(ds->episodes());
   std::iota(order.begin(), order.end(), 0);
   std::mt19937_64 rng(o.seed ^ 0x9121ull);
@@ -49,11 +52,15 @@ StatusOr<nlohmann::json> TrainPrior(const PriorTrainOptions& o) {
   std::vector<bool> is_val(ds->episodes(), false);
   for (int64_t i = 0; i < n_val && i < static_cast<int64_t>(order.size()); ++i) is_val[order[i]] = true;
   std::vector<int64_t> rows[2], goals[2];
+  std::mt19937_64 goal_rng(o.seed ^ 0x60a1ull);
   for (int64_t e = 0; e < ds->episodes(); ++e) {
     const int64_t off = ds->ep_offset()[e], len = ds->ep_len()[e];
     for (int64_t t = off; t + hb <= off + len - 1; ++t) {  // actions t .. t+hb-1 exist (the last frame's is NaN)
       rows[is_val[e]].push_back(t);
-      goals[is_val[e]].push_back(off + len - 1);
+      const int64_t last = off + len - 1;
+      goals[is_val[e]].push_back(o.goal_offset_max == 0 ? last
+                                                        : std::min(last, t + std::uniform_int_distribution<int64_t>(
+                                                                                 1, o.goal_offset_max)(goal_rng)));
     }
   }
   if (rows[0].empty() || rows[1].empty()) return InvalidArgument("train-prior: dataset too small for a train/val split");
@@ -138,6 +145,8 @@ StatusOr<nlohmann::json> TrainPrior(const PriorTrainOptions& o) {
       best_epoch = epoch + 1;
       nlohmann::json prov = {{"dataset", o.data}, {"dataset_seed", ds->attributes().value("seed", nlohmann::json(nullptr))},
                              {"world_model", o.wm}, {"train_seed", o.seed}, {"epoch", epoch + 1},
+                             {"goal", o.goal_offset_max == 0 ? std::string("final frame")
+                                                             : "o ~ U[1, " + std::to_string(o.goal_offset_max) + "] ahead"},
                              {"epochs_planned", o.epochs}, {"val_nll", vnll}, {"val_mse_mu", vmse},
                              {"train_nll", sum / count}, {"train_samples", n_train}, {"val_samples", vz.size(0)},
                              {"wall_seconds", secs}, {"git_commit", PRISM_GIT_COMMIT}};
@@ -155,6 +164,7 @@ StatusOr<nlohmann::json> TrainPrior(const PriorTrainOptions& o) {
   int64_t params = 0;
   for (const auto& p : head->parameters()) params += p.numel();
   return nlohmann::json{{"out", o.out}, {"best_epoch", best_epoch}, {"best_val_nll", best}, {"epochs", epochs},
+                        {"goal_offset_max", o.goal_offset_max},
                         {"params", params}, {"train_samples", n_train}, {"val_samples", vz.size(0)},
                         {"wall_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count()}};
 }

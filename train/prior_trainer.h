@@ -4,6 +4,13 @@
 // targets = the next H*B expert actions normalised with the world model's scaler,
 // beta-NLL (beta = 0.5), AdamW 3e-4 / 1e-4, batch 256, 50 epochs, 1,000-step
 // warm-up + cosine to zero, episode-level 90:10 split, lowest val-NLL checkpoint.
+//
+// One labelled departure, off by default: goal_offset_max = N > 0 takes each sample's goal o frames
+// ahead in its own episode instead (o uniform in [1, N], drawn once per sample from `seed`, clipped to the
+// episode's final frame) -- the diffusion policy's hindsight goals (dp_trainer.h). For data whose episodes
+// run on after the goal is met (Cube recipe v2: 200 steps of several placements), the final frame says little
+// about the next H*B actions; the protocol's goal is 25 steps ahead. The validation set uses the same rule,
+// so val NLLs of different goal rules are not comparable with each other.
 #pragma once
 
 #include <string>
@@ -29,6 +36,7 @@ struct PriorTrainOptions {
   double beta = 0.5;
   double val_fraction = 0.1;
   uint64_t seed = 0;
+  int goal_offset_max = 0;  // 0: goal = the episode's final frame (the paper); N > 0: o ~ U[1, N] frames ahead
   int threads = 2;
   bool progress = true;
 };

@@ -16,6 +16,8 @@ $prism recalibrate-wm --wm "$tmp/a/wm.safetensors" --data "$tmp/train.h5" --out 
   --json > "$tmp/rec.json"
 $prism train-prior --task pusht --data "$tmp/train.h5" --wm "$tmp/rec.safetensors" --out "$tmp/prior.safetensors" --epochs 1 \
   --threads 1 --quiet --json > "$tmp/prior.json"
+$prism train-prior --task pusht --data "$tmp/train.h5" --wm "$tmp/rec.safetensors" --out "$tmp/prior-h/prior.safetensors" \
+  --epochs 1 --goal-offset-max 3 --threads 1 --quiet --json > "$tmp/prior-h.json"
 python3 - "$tmp" <<'PY'
 import json, sys
 tmp = sys.argv[1]
@@ -35,5 +37,10 @@ changed = [k for k in a if a[k] != r[k]]
 assert changed and all("running_" in k for k in changed), changed  # only BatchNorm statistics move
 prior = json.load(open(f"{tmp}/prior.json"))
 assert prior["best_epoch"] == 1, prior
+assert prior["goal_offset_max"] == 0
+hind = json.load(open(f"{tmp}/prior-h.json"))  # hindsight goals: same samples, other goals, so another loss
+assert hind["goal_offset_max"] == 3 and hind["train_samples"] == prior["train_samples"], hind
+assert hind["best_val_nll"] != prior["best_val_nll"], (hind, prior)
+assert json.loads(header(f"{tmp}/prior-h/prior.safetensors")[1]["provenance"])["goal"] == "o ~ U[1, 3] ahead"
 PY
 echo ok
