@@ -6,6 +6,7 @@
 #include "cli/commands.h"
 #include "cli/planner_flags.h"
 #include "common/dataset/collect.h"
+#include "common/util/subprocess.h"
 
 namespace prism::cli {
 namespace {
@@ -19,7 +20,24 @@ struct CollectArgs {
   bool quiet = false;
   std::string task_options = "{}";
   std::string recipe;
+  std::string shard;  // "p/N": run as helper p of N (CollectOptions::processes), internal
+  int shard_fd = -1;
 };
+
+// "p/N" -> (p, N).
+bool ParseShard(const std::string& s, int* p, int* n) {
+  const auto slash = s.find('/');
+  if (slash == std::string::npos) return false;
+  try {
+    size_t used = 0;
+    *p = std::stoi(s.substr(0, slash), &used);
+    if (used != slash) return false;
+    *n = std::stoi(s.substr(slash + 1), &used);
+    return used == s.size() - slash - 1 && *n >= 1 && *p >= 0 && *p < *n;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
 
 int RunCollect(CollectArgs a) {
   std::signal(SIGINT, OnSignal);
@@ -38,6 +56,25 @@ int RunCollect(CollectArgs a) {
       return 2;
     }
   }
+  if (!a.shard.empty()) {  // a helper: episodes to the pipe, nothing on stdout
+    int p = 0, n = 1;
+    if (!ParseShard(a.shard, &p, &n) || a.shard_fd < 3) {
+      std::cerr << "prism collect: --shard must be p/N with 0 <= p < N, with --shard-fd >= 3\n";
+      return 2;
+    }
+    a.o.processes = 1, a.o.workers = 1;
+    if (Status st = CollectShard(a.o, p, n, a.shard_fd); !st.ok()) {
+      if (g_cancel) return 130;  // stopped by the parent or the terminal: the parent reports it
+      std::cerr << "prism collect (helper " << a.shard << "): " << st.ToString() << "\n";
+      return g_cancel ? 130 : 1;
+    }
+    return 0;
+  }
+  if (a.o.processes > 1) a.o.shard_command = [] {
+    std::vector<std::string> argv = CommandLine();
+    argv.at(0) = SelfExecutable();
+    return argv;
+  }();
   auto s = Collect(a.o);
   if (!s.ok()) {
     std::cerr << "prism collect: " << s.status().ToString() << "\n";
@@ -49,6 +86,7 @@ int RunCollect(CollectArgs a) {
   j["out"] = a.o.out;
   j["image_size"] = a.o.image_size;
   j["workers"] = a.o.workers;
+  j["processes"] = a.o.processes;
   if (a.json) {
     std::cout << j.dump(2) << "\n";
   } else {
@@ -71,6 +109,13 @@ void RegisterCollect(CLI::App& app) {
   cmd->add_option("--image-size", a->o.image_size, "observation size P (P x P RGB)")->check(CLI::Range(8, 1024));
   cmd->add_option("--workers", a->o.workers, "episodes collected in parallel (the file is the same for any value)")
       ->check(CLI::Range(1, 256));
+  cmd->add_option("--processes", a->o.processes,
+                  "helper processes instead of threads (the file is the same; faster for cube, whose GL rendering "
+                  "serialises threads)")
+      ->check(CLI::Range(1, 256))
+      ->excludes(cmd->get_option("--workers"));
+  cmd->add_option("--shard", a->shard, "internal: run as helper p/N of --processes")->group("");
+  cmd->add_option("--shard-fd", a->shard_fd, "internal: the helper's pipe")->group("");
   cmd->add_option("--max-steps", a->o.max_steps, "step limit per episode (default: pusht 300, cube 200)")->check(CLI::Range(1, 100000));
   cmd->add_option("--noise", a->o.action_noise, "expert action noise std (default: pusht 0.2, cube 0.1)")->check(CLI::Range(0.0, 10.0));
   cmd->add_option("--noise-max", a->o.action_noise_max,

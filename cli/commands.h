@@ -3,6 +3,8 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
 
 namespace prism::cli {
 
@@ -20,5 +22,9 @@ void RegisterTrain(CLI::App& app);    // prism train-wm, prism train-prior (when
 
 int ExitCode();
 void SetExitCode(int code);
+
+// The process's own argv (main records it), for commands that re-run themselves as helper processes.
+void SetCommandLine(int argc, char** argv);
+const std::vector<std::string>& CommandLine();
 
 }  // namespace prism::cli

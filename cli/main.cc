@@ -6,7 +6,19 @@
 
 #include "cli/commands.h"
 
+namespace prism::cli {
+namespace {
+std::vector<std::string>& Argv() {
+  static std::vector<std::string> argv;
+  return argv;
+}
+}  // namespace
+void SetCommandLine(int argc, char** argv) { Argv().assign(argv, argv + argc); }
+const std::vector<std::string>& CommandLine() { return Argv(); }
+}  // namespace prism::cli
+
 int main(int argc, char** argv) {
+  prism::cli::SetCommandLine(argc, argv);
   CLI::App app{"prism: PRISM (prior-guided imagination sampling in world models) on the CPU"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("prism 0.1.0 (") + PRISM_GIT_COMMIT + ")");

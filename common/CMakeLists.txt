@@ -6,7 +6,8 @@
 # None knows HTTP, SQLite or libtorch.
 
 # Status/StatusOr, counter-based random numbers, images, files, progress bars, signals.
-add_library(prism_util STATIC util/status.cc util/random.cc util/progress.cc util/file_io.cc util/stop_signal.cc)
+add_library(prism_util STATIC util/status.cc util/random.cc util/progress.cc util/file_io.cc util/stop_signal.cc
+            util/subprocess.cc)
 target_include_directories(prism_util PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(prism_util PUBLIC prism_eigen nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(prism_util PUBLIC PRISM_GIT_COMMIT="${PRISM_GIT_COMMIT}")

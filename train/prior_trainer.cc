@@ -1,10 +1,10 @@
 #include "train/prior_trainer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <numeric>
-#include <algorithm>
 #include <random>
 
 #include "common/dataset/episode_dataset.h"

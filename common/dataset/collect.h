@@ -11,6 +11,7 @@
 #include <atomic>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -32,6 +33,14 @@ struct CollectOptions {
   std::string out;
   int image_size = 64;
   int workers = 1;
+  // Helper processes instead of threads. processes > 1 starts that many copies of `shard_command` (an argv that
+  // runs CollectShard with these same options: `prism collect ARGS` gets "--shard p/N --shard-fd 3" appended);
+  // helper p collects episodes p, p + N, p + 2N, ... on one thread and sends each over a pipe, and this process
+  // writes them in episode order, so the file is the same as with one worker. It exists for Cube, whose software
+  // GL renderer serialises rendering threads within a process (common/tasks/cube/cube_renderer.cc), so threads
+  // there keep about 1.2 cores busy. workers must be 1 when processes > 1.
+  int processes = 1;
+  std::vector<std::string> shard_command;
   int max_steps = 0;          // 0: the task's default (pusht 300, cube 200)
   double action_noise = -1;   // < 0: the task's default (pusht 0.2, cube 0.1: diverse data for the world model)
   double action_noise_max = 0;  // > action_noise: per-episode noise std uniform in [action_noise, action_noise_max]
@@ -94,5 +103,10 @@ Status CollectEpisode(Task& task, Expert& expert, uint64_t seed, int episode, in
                       Episode* out);
 
 StatusOr<CollectSummary> Collect(const CollectOptions& options);
+
+// The helper side of CollectOptions::processes: collects episodes shard, shard + shards, ... of `options` in
+// order on the calling thread and writes each to `fd` as one record (a fixed header, then the episode's
+// arrays; same machine and binary at both ends). Stops early, with an error, when options.cancel is set.
+Status CollectShard(const CollectOptions& options, int shard, int shards, int fd);
 
 }  // namespace prism

@@ -15,6 +15,29 @@ assert d["episodes"] == 4 and 0 <= d["expert_success_rate"] <= 1, d
 PY
 # Byte-identical files whatever the worker count (no timestamps are stored).
 cmp "$tmp/a.h5" "$tmp/b.h5" || { echo "collect output depends on --workers"; exit 1; }
+# Helper processes (--processes) write the same bytes too: on PushT and on Cube (whose GL renderer is why
+# processes exist), with more helpers than a round-robin can balance evenly.
+$prism collect --task pusht --episodes 4 --seed 5 --image-size 16 --processes 3 --out "$tmp/p.h5" --json --quiet > "$tmp/p.json"
+cmp "$tmp/a.h5" "$tmp/p.h5" || { echo "collect output depends on --processes"; exit 1; }
+python3 -c "import json,sys; d=json.load(open(sys.argv[1])); assert d['processes'] == 3 and d['episodes'] == 4, d" "$tmp/p.json"
+$prism collect --task cube --continue-after-goal --max-steps 40 --episodes 3 --seed 7 --image-size 16 --out "$tmp/c1.h5" --quiet
+$prism collect --task cube --continue-after-goal --max-steps 40 --episodes 3 --seed 7 --image-size 16 --processes 2 \
+  --out "$tmp/c2.h5" --quiet
+cmp "$tmp/c1.h5" "$tmp/c2.h5" || { echo "cube collect output depends on --processes"; exit 1; }
+if $prism collect --task pusht --episodes 2 --seed 0 --workers 2 --processes 2 --out "$tmp/x.h5" 2> "$tmp/err"; then
+  echo "--workers with --processes accepted"; exit 1
+fi
+
+# An interrupted run with helper processes: no file, and no helper left behind.
+$prism collect --task pusht --episodes 100000 --seed 1 --image-size 16 --processes 2 --out "$tmp/bigp.h5" --quiet 2>/dev/null &
+pid=$!
+for _ in $(seq 1 600); do [ -e "$tmp/bigp.h5.tmp" ] && break; sleep 0.1; done
+sleep 0.5
+kill -INT $pid
+wait $pid 2>/dev/null && { echo "collect --processes exited 0 after SIGINT"; exit 1; }
+[ ! -e "$tmp/bigp.h5" ] && [ ! -e "$tmp/bigp.h5.tmp" ] || { echo "SIGINT with --processes left a file"; exit 1; }
+sleep 0.5
+if pgrep -f -- "--out $tmp/bigp.h5" > /dev/null; then echo "a helper process outlived its parent"; exit 1; fi
 
 for sig in INT KILL; do
   $prism collect --task pusht --episodes 100000 --seed 1 --image-size 16 --out "$tmp/big-$sig.h5" --quiet 2>/dev/null &

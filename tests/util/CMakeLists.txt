@@ -1,7 +1,8 @@
-# Status/StatusOr and the counter-based random numbers.
+# Status/StatusOr, the counter-based random numbers and helper processes.
 add_executable(prism_util_tests
   status_test.cc
   random_test.cc
+  subprocess_test.cc
 )
 target_link_libraries(prism_util_tests PRIVATE prism_util GTest::gtest_main)
 gtest_discover_tests(prism_util_tests DISCOVERY_TIMEOUT 60)
