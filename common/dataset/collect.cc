@@ -80,7 +80,7 @@ ShippedSets ShippedDataSets(const std::string& task) {
 std::string ShippedSets::CollectCommand(const std::string& task, bool training, const std::string& out) const {
   return "prism collect --task " + task + " --episodes " + std::to_string(training ? train_episodes : eval_episodes) +
          " --seed " + std::to_string(training ? train_seed : eval_seed) + " --recipe " +
-         (training ? train_recipe : eval_recipe) + " --out " + out;
+         (training ? train_recipe : eval_recipe) + " --out " + out + (task == "cube" ? " --processes 2" : "");
 }
 
 Status ApplyCollectRecipe(const std::string& recipe, CollectOptions* o) {

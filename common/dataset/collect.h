@@ -78,7 +78,7 @@ Status ApplyCollectRecipe(const std::string& recipe, CollectOptions* o);
 // defaults of the sets workers generate (worker/eval_assets.h) and of the hints the CLI prints.
 //   pusht  training 8,500 episodes, seed 0, v2; evaluation 200 episodes, seed 1000, v2 (issue 12's models)
 //   cube   training 5,000 episodes, seed 0, v2; evaluation 200 episodes, seed 1000, v2 (issue 12's models;
-//          the training set is 1 M frames, ~70 min to collect on 2 cores, 1.7 GB)
+//          the training set is 1 M frames, 1.7 GB, ~35 min to collect with --processes 2, ~75 with 2 threads)
 // An unknown task gets the v1 defaults (MakeTask names the error).
 struct ShippedSets {
   int train_episodes = 0;
@@ -87,7 +87,8 @@ struct ShippedSets {
   int eval_episodes = 200;
   uint64_t eval_seed = 1000;
   std::string eval_recipe;
-  // "prism collect --task T --episodes N --seed S --recipe R --out OUT" for the training or evaluation set.
+  // "prism collect --task T --episodes N --seed S --recipe R --out OUT" for the training or evaluation set
+  // (cube: with " --processes 2", see CollectOptions::processes).
   std::string CollectCommand(const std::string& task, bool training, const std::string& out) const;
 };
 ShippedSets ShippedDataSets(const std::string& task);

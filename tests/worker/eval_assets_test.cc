@@ -106,6 +106,8 @@ TEST(AssetOptions, TrainingSetDefaultsAreTheShippedModelsSets) {
   EXPECT_EQ(o.EvalRecipe("cube"), "v1");
   EXPECT_EQ(ShippedDataSets("pusht").CollectCommand("pusht", true, "data/pusht-train.h5"),
             "prism collect --task pusht --episodes 8500 --seed 0 --recipe v2 --out data/pusht-train.h5");
+  EXPECT_EQ(ShippedDataSets("cube").CollectCommand("cube", false, "data/cube-eval.h5"),
+            "prism collect --task cube --episodes 200 --seed 1000 --recipe v2 --out data/cube-eval.h5 --processes 2");
 }
 
 }  // namespace
