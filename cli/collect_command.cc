@@ -75,6 +75,7 @@ int RunCollect(CollectArgs a) {
     argv.at(0) = SelfExecutable();
     return argv;
   }();
+  if (a.o.processes > 1) a.o.shard_environment = StartingEnvironment();
   auto s = Collect(a.o);
   if (!s.ok()) {
     std::cerr << "prism collect: " << s.status().ToString() << "\n";

@@ -23,8 +23,10 @@ void RegisterTrain(CLI::App& app);    // prism train-wm, prism train-prior (when
 int ExitCode();
 void SetExitCode(int code);
 
-// The process's own argv (main records it), for commands that re-run themselves as helper processes.
+// The process's own argv and the environment it started with (main records both before any library runs), for
+// commands that re-run themselves as helper processes (Subprocess::Spawn says why the starting environment).
 void SetCommandLine(int argc, char** argv);
 const std::vector<std::string>& CommandLine();
+const std::vector<std::string>& StartingEnvironment();
 
 }  // namespace prism::cli

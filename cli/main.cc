@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <unistd.h>
 
 #include "cli/commands.h"
 
@@ -12,9 +13,18 @@ std::vector<std::string>& Argv() {
   static std::vector<std::string> argv;
   return argv;
 }
+std::vector<std::string>& Env() {
+  static std::vector<std::string> env;
+  return env;
+}
 }  // namespace
-void SetCommandLine(int argc, char** argv) { Argv().assign(argv, argv + argc); }
+void SetCommandLine(int argc, char** argv) {
+  Argv().assign(argv, argv + argc);
+  Env().clear();
+  for (char** e = environ; e && *e; ++e) Env().emplace_back(*e);
+}
 const std::vector<std::string>& CommandLine() { return Argv(); }
+const std::vector<std::string>& StartingEnvironment() { return Env(); }
 }  // namespace prism::cli
 
 int main(int argc, char** argv) {

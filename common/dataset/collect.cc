@@ -195,7 +195,7 @@ Status WriteFromProcesses(const CollectOptions& o, EpisodeWriter& writer, Progre
   for (int p = 0; p < n; ++p) {
     std::vector<std::string> argv = o.shard_command;
     argv.insert(argv.end(), {"--shard", std::to_string(p) + "/" + std::to_string(n), "--shard-fd", "3"});
-    PRISM_ASSIGN_OR_RETURN(auto h, Subprocess::Spawn(argv, 3));
+    PRISM_ASSIGN_OR_RETURN(auto h, Subprocess::Spawn(argv, 3, o.shard_environment.empty() ? nullptr : &o.shard_environment));
     helpers.push_back(std::move(h));
   }
   auto fail = [&](int p, const Status& st) {

@@ -41,6 +41,7 @@ struct CollectOptions {
   // there keep about 1.2 cores busy. workers must be 1 when processes > 1.
   int processes = 1;
   std::vector<std::string> shard_command;
+  std::vector<std::string> shard_environment;  // the helpers' environment; empty: this process's
   int max_steps = 0;          // 0: the task's default (pusht 300, cube 200)
   double action_noise = -1;   // < 0: the task's default (pusht 0.2, cube 0.1: diverse data for the world model)
   double action_noise_max = 0;  // > action_noise: per-episode noise std uniform in [action_noise, action_noise_max]

@@ -13,9 +13,10 @@ extern char** environ;
 
 namespace prism {
 
-StatusOr<std::unique_ptr<Subprocess>> Subprocess::Spawn(const std::vector<std::string>& argv, int child_fd) {
+StatusOr<std::unique_ptr<Subprocess>> Subprocess::Spawn(const std::vector<std::string>& argv, int child_fd,
+                                                        const std::vector<std::string>* env) {
   if (argv.empty()) return InvalidArgument("subprocess: empty argv");
-  if (child_fd < 3) return InvalidArgument("subprocess: child_fd must be >= 3 (0-2 are inherited)");
+  if (child_fd != 1 && child_fd < 3) return InvalidArgument("subprocess: child_fd must be 1 or >= 3");
   int fds[2];
   if (pipe2(fds, O_CLOEXEC) != 0) return Internal(std::string("subprocess: pipe: ") + std::strerror(errno));
   posix_spawn_file_actions_t actions;
@@ -25,8 +26,13 @@ StatusOr<std::unique_ptr<Subprocess>> Subprocess::Spawn(const std::vector<std::s
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
+  std::vector<char*> envp;
+  if (env) {
+    for (const auto& e : *env) envp.push_back(const_cast<char*>(e.c_str()));
+    envp.push_back(nullptr);
+  }
   pid_t pid = -1;
-  const int rc = posix_spawn(&pid, argv[0].c_str(), &actions, nullptr, args.data(), environ);
+  const int rc = posix_spawn(&pid, argv[0].c_str(), &actions, nullptr, args.data(), env ? envp.data() : environ);
   posix_spawn_file_actions_destroy(&actions);
   close(fds[1]);
   if (rc != 0) {
@@ -97,6 +103,20 @@ Status ReadFully(int fd, void* data, size_t n) {
     n -= static_cast<size_t>(r);
   }
   return Status::Ok();
+}
+
+StatusOr<std::string> ReadAll(int fd) {
+  std::string out;
+  char buf[1 << 16];
+  for (;;) {
+    const ssize_t r = read(fd, buf, sizeof(buf));
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      return Internal(std::string("read: ") + std::strerror(errno));
+    }
+    if (r == 0) return out;
+    out.append(buf, static_cast<size_t>(r));
+  }
 }
 
 std::string SelfExecutable() {

@@ -17,6 +17,15 @@ TEST(Subprocess, ReadsWhatTheChildWritesToItsFd) {
   EXPECT_TRUE((*p)->Wait().ok());
 }
 
+TEST(Subprocess, StdoutToThePipe) {
+  auto p = Subprocess::Spawn({"/bin/sh", "-c", "echo one; echo two"}, 1);
+  ASSERT_TRUE(p.ok());
+  auto all = ReadAll((*p)->read_fd());
+  ASSERT_TRUE(all.ok());
+  EXPECT_EQ(*all, "one\ntwo\n");
+  EXPECT_TRUE((*p)->Wait().ok());
+}
+
 TEST(Subprocess, ShortPipeAndExitStatusAreErrors) {
   auto p = Subprocess::Spawn({"/bin/sh", "-c", "printf 'ab' >&3; exit 3"}, 3);
   ASSERT_TRUE(p.ok());
@@ -31,7 +40,7 @@ TEST(Subprocess, ShortPipeAndExitStatusAreErrors) {
 
 TEST(Subprocess, BadInputAndMissingProgram) {
   EXPECT_EQ(Subprocess::Spawn({}, 3).status().code(), StatusCode::kInvalidArgument);
-  EXPECT_EQ(Subprocess::Spawn({"/bin/true"}, 1).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(Subprocess::Spawn({"/bin/true"}, 2).status().code(), StatusCode::kInvalidArgument);
   EXPECT_FALSE(Subprocess::Spawn({"/nonexistent/prism-helper"}, 3).ok());
 }
 
