@@ -1,23 +1,17 @@
 // prism eval: run evaluation episodes in-process (see common/evaluation/evaluation.h).
-#include <chrono>
-#include <cstdio>
 #include <iostream>
-#include <memory>
-#include <vector>
 
 #include "cli/commands.h"
 #include "cli/planner_flags.h"
 #include "common/dataset/collect.h"
 #include "common/evaluation/evaluation.h"
-#include "common/util/progress.h"
-#include "common/util/subprocess.h"
 
 namespace prism::cli {
 namespace {
 
 struct EvalArgs {
   std::string task, method = "prism_mppi", models, data, planner_json, protocol_json, task_options_json;
-  int k = 128, episodes = 50, first = 0, threads = 1, processes = 1;
+  int k = 128, episodes = 50, first = 0, threads = 1;
   uint64_t seed = 0;
   double s = -1;
   bool json = false, quiet = false;
@@ -26,69 +20,6 @@ struct EvalArgs {
 int Fail(const std::string& msg, int code = 2) {
   std::cerr << "prism eval: " << msg << "\n";
   return code;
-}
-
-// --processes N: N helper processes, helper p running `prism eval` on one thread over the p-th contiguous slice
-// of the episodes (episode i depends only on (seed, i), so the records are those of one process); the records are
-// merged in episode order and the means recomputed as RunEvaluation computes them.
-StatusOr<EvalResult> RunInProcesses(const EvalArgs& a, const EvalOptions& o) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const int n = std::min(a.processes, o.episodes);
-  std::vector<std::unique_ptr<Subprocess>> helpers;
-  std::vector<int> firsts, counts;
-  for (int p = 0; p < n; ++p) {
-    const int begin = o.episodes * p / n, end = o.episodes * (p + 1) / n;
-    firsts.push_back(o.first_episode + begin), counts.push_back(end - begin);
-    std::vector<std::string> argv = {SelfExecutable(), "eval", "--task", a.task, "--method", a.method, "--K",
-                                     std::to_string(a.k), "--seed", std::to_string(a.seed), "--episodes",
-                                     std::to_string(counts.back()), "--first-episode", std::to_string(firsts.back()),
-                                     "--threads", "1", "--json", "--quiet"};
-    for (const auto& [flag, value] : {std::pair<const char*, const std::string&>{"--models", a.models}, {"--data", a.data},
-                                      {"--planner", a.planner_json}, {"--protocol", a.protocol_json},
-                                      {"--task-options", a.task_options_json}})
-      if (!value.empty()) argv.insert(argv.end(), {flag, value});
-    if (a.s > 0) {
-      char buf[64];
-      std::snprintf(buf, sizeof(buf), "%.17g", a.s);
-      argv.insert(argv.end(), {"--s", buf});
-    }
-    PRISM_ASSIGN_OR_RETURN(auto h, Subprocess::Spawn(argv, 1, &StartingEnvironment()));
-    helpers.push_back(std::move(h));
-  }
-  ProgressBar bar("eval " + a.task + " " + a.method + " (" + std::to_string(n) + " processes)", o.episodes, o.progress);
-  EvalResult result;
-  int done = 0;
-  for (int p = 0; p < n; ++p) {
-    const std::string where = "eval helper " + std::to_string(p) + " (episodes " + std::to_string(firsts[p]) + "-" +
-                              std::to_string(firsts[p] + counts[p] - 1) + ")";
-    auto out = ReadAll(helpers[p]->read_fd());
-    Status exit = helpers[p]->Wait();
-    if (!exit.ok()) return Status(StatusCode::kUnavailable, where + " " + exit.message());
-    if (!out.ok()) return out.status().WithContext(where);
-    const auto j = nlohmann::json::parse(*out, nullptr, /*allow_exceptions=*/false);
-    if (!j.is_object() || !j.contains("episodes") || !j["episodes"].is_array() ||
-        static_cast<int>(j["episodes"].size()) != counts[p])
-      return DataLoss(where + ": not the JSON of " + std::to_string(counts[p]) + " episodes");
-    for (size_t i = 0; i < j["episodes"].size(); ++i) {
-      PRISM_ASSIGN_OR_RETURN(auto r, EpisodeRecord::FromJson(j["episodes"][i], where + " episodes[" + std::to_string(i) + "]"));
-      if (r.episode != firsts[p] + static_cast<int>(i)) return DataLoss(where + ": episodes out of order");
-      result.records.push_back(r);
-    }
-    done += counts[p];
-    bar.Update(done);
-  }
-  int ok = 0, calls = 0;
-  double ms = 0;
-  for (const auto& r : result.records) {
-    ok += r.success;
-    calls += r.plan_calls;
-    ms += r.ms_per_plan * r.plan_calls;
-  }
-  result.success_rate = static_cast<double>(ok) / o.episodes;
-  result.ms_per_plan_mean = calls ? ms / calls : 0;
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  bar.Finish("success rate " + std::to_string(result.success_rate));
-  return result;
 }
 
 int RunEval(const EvalArgs& a) {
@@ -123,7 +54,7 @@ int RunEval(const EvalArgs& a) {
     if (!b.ok()) return Fail(b.status().ToString(), 1);
     models = *b;
   }
-  auto r = a.processes > 1 ? RunInProcesses(a, o) : RunEvaluation(o, **data, models);
+  auto r = RunEvaluation(o, **data, models);
   if (!r.ok()) return Fail(r.status().ToString(), 1);
   nlohmann::json j = r->ToJson();
   j["task"] = a.task;
@@ -137,7 +68,6 @@ int RunEval(const EvalArgs& a) {
   j["protocol"] = o.protocol.ToJson();
   if (auto t = MakeTask(o.task, o.task_options); t.ok()) j["task_options"] = (*t)->options();
   j["threads"] = o.threads;
-  j["processes"] = a.processes;
   if (a.json) {
     std::cout << j.dump(2) << "\n";
   } else {
@@ -169,11 +99,6 @@ void RegisterEval(CLI::App& app) {
   cmd->add_option("--task-options", a->task_options_json,
                   "simulator options as JSON (pusht: friction, clip_actions; default the reference's: 0, false)");
   cmd->add_option("--threads", a->threads, "episodes in parallel (results do not depend on it)")->check(CLI::Range(1, 256));
-  cmd->add_option("--processes", a->processes,
-                  "helper processes, one thread each, over contiguous slices of the episodes (results do not depend on "
-                  "it; for cube, whose GL rendering does not scale across threads of one process)")
-      ->check(CLI::Range(1, 256))
-      ->excludes(cmd->get_option("--threads"));
   cmd->add_flag("--json", a->json, "print JSON with per-episode records");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
   cmd->callback([a] { SetExitCode(RunEval(*a)); });

@@ -16,7 +16,7 @@ namespace prism {
 StatusOr<std::unique_ptr<Subprocess>> Subprocess::Spawn(const std::vector<std::string>& argv, int child_fd,
                                                         const std::vector<std::string>* env) {
   if (argv.empty()) return InvalidArgument("subprocess: empty argv");
-  if (child_fd != 1 && child_fd < 3) return InvalidArgument("subprocess: child_fd must be 1 or >= 3");
+  if (child_fd < 3) return InvalidArgument("subprocess: child_fd must be >= 3 (0-2 are inherited)");
   int fds[2];
   if (pipe2(fds, O_CLOEXEC) != 0) return Internal(std::string("subprocess: pipe: ") + std::strerror(errno));
   posix_spawn_file_actions_t actions;
@@ -103,20 +103,6 @@ Status ReadFully(int fd, void* data, size_t n) {
     n -= static_cast<size_t>(r);
   }
   return Status::Ok();
-}
-
-StatusOr<std::string> ReadAll(int fd) {
-  std::string out;
-  char buf[1 << 16];
-  for (;;) {
-    const ssize_t r = read(fd, buf, sizeof(buf));
-    if (r < 0) {
-      if (errno == EINTR) continue;
-      return Internal(std::string("read: ") + std::strerror(errno));
-    }
-    if (r == 0) return out;
-    out.append(buf, static_cast<size_t>(r));
-  }
 }
 
 std::string SelfExecutable() {

@@ -1,10 +1,10 @@
 // A child process with one pipe from it: posix_spawn of an argv, the child's file descriptor `child_fd`
-// (1, its stdout, or >= 3) connected to the write end of a pipe whose read end the parent keeps. The child inherits
+// (>= 3) connected to the write end of a pipe whose read end the parent keeps. The child inherits
 // stdin, stdout and stderr, so its messages reach the same terminal or log. Used where work must run in
 // separate processes rather than threads (e.g. Cube's collection, whose software GL renderer serialises
 // threads; see common/dataset/collect.h).
 //
-// ReadAll reads the pipe to its end. ReadFully / WriteFully move exactly n bytes across a pipe (retrying partial transfers and EINTR); a
+// ReadFully / WriteFully move exactly n bytes across a pipe (retrying partial transfers and EINTR); a
 // pipe that ends early is an error naming how many bytes were missing. The destructor of a Subprocess
 // that was not waited for kills the child (SIGTERM) and reaps it, so no child outlives an error path.
 #pragma once
@@ -22,8 +22,8 @@ namespace prism {
 
 class Subprocess {
  public:
-  // Starts argv[0] (a path, not searched in PATH) with argv; the child's `child_fd` (1 or >= 3) is the pipe's
-  // write end. `env`: the child's environment ("NAME=value" entries); null: this process's current one. Pass
+  // Starts argv[0] (a path, not searched in PATH) with argv; the child's `child_fd` (>= 3) is the pipe's write
+  // end. `env`: the child's environment ("NAME=value" entries); null: this process's current one. Pass
   // the environment the process started with where a library may have changed it since: libxsmm's
   // initialisation adds OMP_PROC_BIND=TRUE, which makes libgomp pin a child's main thread to CPU 0 (measured:
   // two helpers then shared one core).
@@ -51,7 +51,6 @@ class Subprocess {
 
 Status WriteFully(int fd, const void* data, size_t n);
 Status ReadFully(int fd, void* data, size_t n);
-StatusOr<std::string> ReadAll(int fd);
 
 // A path that starts the running executable again ("/proc/self/exe", valid for Spawn: it names this process's
 // binary even if the file on disk was replaced), for re-running oneself as a helper.

@@ -4,6 +4,7 @@
 #include <signal.h>
 
 #include <string>
+#include <vector>
 
 namespace prism {
 namespace {
@@ -14,15 +15,6 @@ TEST(Subprocess, ReadsWhatTheChildWritesToItsFd) {
   char buf[5];
   ASSERT_TRUE(ReadFully((*p)->read_fd(), buf, 5).ok());
   EXPECT_EQ(std::string(buf, 5), "hello");
-  EXPECT_TRUE((*p)->Wait().ok());
-}
-
-TEST(Subprocess, StdoutToThePipe) {
-  auto p = Subprocess::Spawn({"/bin/sh", "-c", "echo one; echo two"}, 1);
-  ASSERT_TRUE(p.ok());
-  auto all = ReadAll((*p)->read_fd());
-  ASSERT_TRUE(all.ok());
-  EXPECT_EQ(*all, "one\ntwo\n");
   EXPECT_TRUE((*p)->Wait().ok());
 }
 
@@ -40,8 +32,18 @@ TEST(Subprocess, ShortPipeAndExitStatusAreErrors) {
 
 TEST(Subprocess, BadInputAndMissingProgram) {
   EXPECT_EQ(Subprocess::Spawn({}, 3).status().code(), StatusCode::kInvalidArgument);
-  EXPECT_EQ(Subprocess::Spawn({"/bin/true"}, 2).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(Subprocess::Spawn({"/bin/true"}, 1).status().code(), StatusCode::kInvalidArgument);
   EXPECT_FALSE(Subprocess::Spawn({"/nonexistent/prism-helper"}, 3).ok());
+}
+
+TEST(Subprocess, TheGivenEnvironment) {
+  const std::vector<std::string> env = {"PRISM_TEST_VAR=seven"};
+  auto p = Subprocess::Spawn({"/bin/sh", "-c", "printf \"$PRISM_TEST_VAR\" >&3"}, 3, &env);
+  ASSERT_TRUE(p.ok());
+  char buf[5];
+  ASSERT_TRUE(ReadFully((*p)->read_fd(), buf, 5).ok());
+  EXPECT_EQ(std::string(buf, 5), "seven");
+  EXPECT_TRUE((*p)->Wait().ok());
 }
 
 TEST(Subprocess, DestructorStopsARunningChild) {
