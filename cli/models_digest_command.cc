@@ -4,6 +4,8 @@
 
 #include "cli/commands.h"
 #include "common/contract/model_ref.h"
+#include "common/nn/world_model.h"
+#include "common/util/file_io.h"
 
 namespace prism::cli {
 namespace {
@@ -23,10 +25,17 @@ int RunModelsDigest(const ModelsDigestArgs& a) {
     }
     nlohmann::json j = d->ToJson();
     j["dir"] = dir;
+    // What a dp file's metadata records about its world model (model_bundle.h): the file's digest and its encoder's.
+    const std::string wm = dir + "/wm.safetensors";
+    if (auto fd = FileDigest(wm); fd.ok()) j["wm_file_digest"] = *fd;
+    if (auto ed = EncoderDigest(wm); ed.ok()) j["encoder_digest"] = *ed;
     all.push_back(j);
     if (!a.json) {
       std::printf("%s  %s\n", d->sha256.c_str(), dir.c_str());
       for (const auto& [file, hex] : d->files) std::printf("  %s  %s\n", hex.c_str(), file.c_str());
+      if (j.contains("encoder_digest"))
+        std::printf("  encoder digest %s (wm.safetensors file digest %s)\n", j["encoder_digest"].get<std::string>().c_str(),
+                    j.value("wm_file_digest", std::string("?")).c_str());
     }
   }
   if (a.json) std::cout << (all.size() == 1 ? all[0] : all).dump(2) << "\n";

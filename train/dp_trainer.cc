@@ -104,6 +104,7 @@ StatusOr<nlohmann::json> TrainDiffusionPolicy(const DpTrainOptions& o) {
   const nlohmann::json wm_prov = prov_or.ok() && prov_or->is_object() ? *prov_or : nlohmann::json::object();
   const uint64_t split_seed = o.split_seed >= 0 ? static_cast<uint64_t>(o.split_seed) : wm_prov.value("train_seed", uint64_t{0});
   PRISM_ASSIGN_OR_RETURN(std::string wm_digest, FileDigest(o.wm));
+  PRISM_ASSIGN_OR_RETURN(std::string encoder_digest, EncoderDigest(o.wm));
   const WorldModelConfig& wc = wm.config();
   DiffusionPolicyConfig pc = o.config;
   pc.embed_dim = wc.embed_dim;
@@ -240,7 +241,8 @@ StatusOr<nlohmann::json> TrainDiffusionPolicy(const DpTrainOptions& o) {
                            {"git_commit", PRISM_GIT_COMMIT}};
     return ExportSafetensors(*ema, o.out,
                              {{"format", "prism-dp-v1"}, {"config", pc.ToJson().dump()}, {"normalizer", range.ToJson().dump()},
-                              {"world_model", wm_digest}, {"provenance", prov.dump()}});
+                              {"world_model", wm_digest}, {"world_model_encoder", encoder_digest},
+                              {"provenance", prov.dump()}});
   };
 
   model->train();

@@ -128,6 +128,8 @@ StatusOr<DiffusionPolicy> DiffusionPolicy::Load(const std::string& path) {
   if (!loaded.ok()) return in_file(loaded);
   auto wm = file.metadata().find("world_model");
   if (wm != file.metadata().end()) dp->world_model_digest_ = wm->second;
+  auto enc = file.metadata().find("world_model_encoder");
+  if (enc != file.metadata().end()) dp->encoder_digest_ = enc->second;
   return std::move(*dp);
 }
 

@@ -62,6 +62,9 @@ class DiffusionPolicy {
   const ActionRange& range() const { return range_; }
   const ConditionalUnet1D& unet() const { return unet_; }
   const std::string& world_model_digest() const { return world_model_digest_; }
+  // EncoderDigest (world_model.h) of that world model: metadata "world_model_encoder"; empty in files written
+  // before 2026-12-21, which are checked against the whole file's digest instead.
+  const std::string& encoder_digest() const { return encoder_digest_; }
   int64_t num_params() const { return unet_.num_params(); }
 
   // Raw env actions (A x execute) for embeddings z, z_goal (D values each); a pure function of the inputs
@@ -76,6 +79,7 @@ class DiffusionPolicy {
   ConditionalUnet1D unet_;
   ActionRange range_;
   std::string world_model_digest_;
+  std::string encoder_digest_;
 };
 
 }  // namespace prism

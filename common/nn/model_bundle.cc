@@ -21,7 +21,13 @@ StatusOr<ModelBundle> ModelBundle::Load(const std::string& dir, bool need_prior,
       return InvalidArgument("'" + dp_path + "' (embed_dim " + std::to_string(dp.config().embed_dim) + ", action_dim " +
                              std::to_string(dp.config().unet.action_dim) + ") does not fit '" + wm_path + "' (embed_dim " +
                              std::to_string(wc.embed_dim) + ", action_dim " + std::to_string(wc.action_dim) + ")");
-    if (!dp.world_model_digest().empty()) {
+    if (!dp.encoder_digest().empty()) {  // trained on embeddings: any world model with the same encoder fits
+      PRISM_ASSIGN_OR_RETURN(std::string digest, EncoderDigest(wm_path));
+      if (digest != dp.encoder_digest())
+        return FailedPrecondition("'" + dp_path + "' was trained on the embeddings of another encoder (encoder digest " +
+                                  dp.encoder_digest() + ", '" + wm_path + "' has " + digest +
+                                  "): retrain it with prism train-dp --wm " + wm_path);
+    } else if (!dp.world_model_digest().empty()) {
       PRISM_ASSIGN_OR_RETURN(std::string digest, FileDigest(wm_path));
       if (digest != dp.world_model_digest())
         return FailedPrecondition("'" + dp_path + "' was trained on the embeddings of another world model (digest " +

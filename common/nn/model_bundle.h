@@ -1,8 +1,8 @@
 // ModelBundle: a model set loaded for planning, read-only and shared by every episode thread.
 //
 // A model set is a folder: wm.safetensors (the world model, always), prior.safetensors (the prior head, for
-// methods that use one) and dp.safetensors (the diffusion policy, method dp; it must have been trained on this
-// folder's wm.safetensors). Workers name sets and digest their files (common/contract/model_ref.h).
+// methods that use one) and dp.safetensors (the diffusion policy, method dp; it must have been trained on the
+// embeddings of this folder's encoder: EncoderDigest, world_model.h). Workers name sets and digest their files (common/contract/model_ref.h).
 #pragma once
 
 #include <memory>
@@ -21,8 +21,8 @@ struct ModelBundle {
   std::shared_ptr<const PriorHead> prior;  // null unless loaded with need_prior
   std::shared_ptr<const DiffusionPolicy> dp;  // null unless loaded with need_dp
   // Loads <dir>/wm.safetensors and, when asked, <dir>/prior.safetensors and <dir>/dp.safetensors (strict, named
-  // errors; a dp file whose embedding or action sizes, or whose recorded world-model digest, differ from
-  // wm.safetensors is refused).
+  // errors; a dp file whose embedding or action sizes, or whose recorded encoder digest (older files: the whole
+  // world-model file's digest), differ from wm.safetensors is refused).
   static StatusOr<ModelBundle> Load(const std::string& dir, bool need_prior, bool need_dp = false);
   // The files `method` needs.
   static StatusOr<ModelBundle> LoadFor(const std::string& dir, Method method);

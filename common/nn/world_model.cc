@@ -1,6 +1,8 @@
 #include "common/nn/world_model.h"
 
 #include "common/nn/model_io.h"
+#include "common/nn/safetensors.h"
+#include "common/util/file_io.h"
 
 namespace prism {
 namespace {
@@ -306,6 +308,30 @@ int64_t WorldModel::EncodeFlops() const {
     size = c.OutSize(size);
   }
   return f + fc_.flops_per_sample() + proj_in_.flops_per_sample() + proj_out_.flops_per_sample();
+}
+
+StatusOr<std::string> EncoderDigest(const std::string& wm_path) {
+  PRISM_ASSIGN_OR_RETURN(SafetensorsFile file, SafetensorsFile::Load(wm_path));
+  uint64_t h = kFnvOffset;
+  auto fold = [&h](const void* data, size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  };
+  int count = 0;
+  for (const auto& [name, info] : file.tensors()) {  // std::map: sorted by name
+    if (name.rfind("encoder.", 0) != 0 && name.rfind("projector.", 0) != 0) continue;
+    if (info.dtype != "F32") return InvalidArgument("'" + wm_path + "': tensor " + name + " is " + info.dtype + ", not F32");
+    int64_t n = 1;
+    for (int64_t d : info.shape) n *= d;
+    std::vector<float> v(static_cast<size_t>(n));
+    PRISM_RETURN_IF_ERROR(file.ReadF32(name, info.shape, v.data()));
+    fold(name.data(), name.size() + 1);
+    fold(info.shape.data(), info.shape.size() * sizeof(int64_t));
+    fold(v.data(), v.size() * sizeof(float));
+    ++count;
+  }
+  if (count == 0) return InvalidArgument("'" + wm_path + "' has no encoder.* or projector.* tensors");
+  return Hex12(h);
 }
 
 }  // namespace prism

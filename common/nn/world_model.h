@@ -127,4 +127,10 @@ class WorldModel {
   std::optional<ActionScaler> scaler_;
 };
 
+// The digest (12 hex digits, FNV-1a) of the part of a world-model file that maps an image to z: the names, shapes
+// and bytes of its encoder.* and projector.* tensors. Files that differ only in the predictor or the action encoder
+// (e.g. the aggregation rounds, which fine-tune those behind a frozen encoder) have the same encoder digest, so
+// what was trained on their embeddings (a diffusion policy, a prior head) is valid for all of them.
+StatusOr<std::string> EncoderDigest(const std::string& wm_path);
+
 }  // namespace prism

@@ -5,8 +5,9 @@
 #     its curves; a resume with other options is refused;
 #   * prism eval --method dp runs the file, gives the same per-episode outcomes on 1 and 2 threads, and reports
 #     no K or s;
-#   * a dp file next to a world model it was not trained on, a model set without dp.safetensors and dp with a
-#     K grid in a job are refused with errors that name the problem.
+#   * a dp file next to a world model with another encoder (files before the encoder digest: another world-model
+#     file), a model set without dp.safetensors and dp with a K grid in a job are refused with errors that name
+#     the problem; next to a world model whose predictor alone was retrained it runs, with the same episodes.
 set -euo pipefail
 export PYTHONPATH="$(cd "$(dirname "$0")" && pwd)${PYTHONPATH:+:$PYTHONPATH}"  # safetensors_raw.py
 prism="$1"
@@ -64,14 +65,52 @@ assert [key(e) for e in a["episodes"]] == [key(e) for e in b["episodes"]], "dp o
 assert a["method"] == "dp" and len(a["episodes"]) == 4
 assert all(e["plan_calls"] >= 1 for e in a["episodes"])
 PY
-# The dp file next to another world model: named error.
+# The dp file next to a world model with another encoder: named error.
 cp "$tmp/wm-b/wm.safetensors" "$tmp/dp1/dp.safetensors" "$tmp/wrong/"
 if $prism eval "${ev[@]}" --models "$tmp/wrong" > /dev/null 2> "$tmp/err"; then echo "dp with another world model accepted"; exit 1; fi
-grep -q "another world model" "$tmp/err"
+grep -q "another encoder" "$tmp/err"
 if $prism bench plan --method dp --models "$tmp/wrong" --calls 1 --no-peak > /dev/null 2> "$tmp/err"; then
   echo "bench plan: dp with another world model accepted"; exit 1
 fi
+grep -q "another encoder" "$tmp/err"
+# ... but next to one whose predictor alone was retrained behind the same frozen encoder (an aggregation round) it
+# is valid, and gives the same episodes (dp reads only embeddings).
+$prism train-predictor --encoder "$tmp/wm-a/wm.safetensors" --init "$tmp/wm-a/wm.safetensors" --data "$tmp/train.h5" \
+  --windows 64 --batch 8 --eval-every 4 --val-windows 32 --threads 1 --out "$tmp/round/wm.safetensors" --quiet --json > /dev/null
+cmp -s "$tmp/round/wm.safetensors" "$tmp/wm-a/wm.safetensors" && { echo "the round's world model did not change"; exit 1; }
+cp "$tmp/dp1/dp.safetensors" "$tmp/round/"
+$prism eval "${ev[@]}" --models "$tmp/round" --threads 1 > "$tmp/e3.json"
+python3 - "$tmp" <<'PY'
+import json, sys
+tmp = sys.argv[1]
+a, c = (json.load(open(f"{tmp}/e{i}.json")) for i in (1, 3))
+key = lambda e: (e["episode"], e["success"], e["steps"], round(e["final_distance"], 9))
+assert [key(e) for e in a["episodes"]] == [key(e) for e in c["episodes"]], "dp episodes depend on the predictor"
+PY
+# A dp file from before the encoder digest (only the whole file's digest) is still checked against the file.
+python3 - "$tmp/dp1/dp.safetensors" "$tmp/old-dp.safetensors" <<'PY'
+import json, struct, sys
+raw = open(sys.argv[1], "rb").read()
+n = struct.unpack("<Q", raw[:8])[0]
+h = json.loads(raw[8:8 + n])
+del h["__metadata__"]["world_model_encoder"]
+b = json.dumps(h).encode()
+open(sys.argv[2], "wb").write(struct.pack("<Q", len(b)) + b + raw[8 + n:])
+PY
+cp "$tmp/old-dp.safetensors" "$tmp/round/dp.safetensors"
+if $prism eval "${ev[@]}" --models "$tmp/round" > /dev/null 2> "$tmp/err"; then echo "an old dp file next to a round accepted"; exit 1; fi
 grep -q "another world model" "$tmp/err"
+cp "$tmp/old-dp.safetensors" "$tmp/m/dp.safetensors"
+$prism eval "${ev[@]}" --models "$tmp/m" --threads 1 > /dev/null
+# scripts/stamp-dp-encoder gives such a file its encoder digest (checked against its own world model first), after
+# which it runs next to the round; it refuses a set whose wm.safetensors the dp was not trained on.
+root="$(cd "$(dirname "$0")/../.." && pwd)"
+"$root/scripts/stamp-dp-encoder" "$tmp/m" "$prism" > /dev/null
+cp "$tmp/m/dp.safetensors" "$tmp/round/dp.safetensors"
+$prism eval "${ev[@]}" --models "$tmp/round" --threads 1 > "$tmp/e4.json"
+python3 -c "import json,sys; a,b=(json.load(open(f)) for f in sys.argv[1:]); assert [e['success'] for e in a['episodes']]==[e['success'] for e in b['episodes']]" "$tmp/e1.json" "$tmp/e4.json"
+cp "$tmp/old-dp.safetensors" "$tmp/round/dp.safetensors"
+if "$root/scripts/stamp-dp-encoder" "$tmp/round" "$prism" > /dev/null 2>&1; then echo "stamped a dp next to another wm file"; exit 1; fi
 $prism bench plan --method dp --models "$tmp/m" --calls 2 --warmup 0 --no-peak --json |
   python3 -c 'import json, sys; j = json.load(sys.stdin); assert j["method"] == "dp" and j["A"] == 2 and j["ms_per_plan_median"] > 0, j'
 # No dp file: the error names it.
