@@ -66,16 +66,15 @@ int RunCollect(CollectArgs a) {
     if (Status st = CollectShard(a.o, p, n, a.shard_fd); !st.ok()) {
       if (g_cancel) return 130;  // stopped by the parent or the terminal: the parent reports it
       std::cerr << "prism collect (helper " << a.shard << "): " << st.ToString() << "\n";
-      return g_cancel ? 130 : 1;
+      return 1;
     }
     return 0;
   }
-  if (a.o.processes > 1) a.o.shard_command = [] {
-    std::vector<std::string> argv = CommandLine();
-    argv.at(0) = SelfExecutable();
-    return argv;
-  }();
-  if (a.o.processes > 1) a.o.shard_environment = StartingEnvironment();
+  if (a.o.processes > 1) {  // helpers: this command line again (they add --shard), with the starting environment
+    a.o.shard_command = CommandLine();
+    a.o.shard_command.at(0) = SelfExecutable();
+    a.o.shard_environment = StartingEnvironment();
+  }
   auto s = Collect(a.o);
   if (!s.ok()) {
     std::cerr << "prism collect: " << s.status().ToString() << "\n";

@@ -244,6 +244,7 @@ Status CollectShard(const CollectOptions& o, int shard, int shards, int fd) {
 }
 
 StatusOr<CollectSummary> Collect(const CollectOptions& o) {
+  if (o.out.empty()) return InvalidArgument("collect: --out is required");
   PRISM_ASSIGN_OR_RETURN(auto c, Setup(o));
   const int max_steps = c.max_steps;
   const ExpertOptions& eo = c.eo;

@@ -79,7 +79,7 @@ Status ApplyCollectRecipe(const std::string& recipe, CollectOptions* o);
 // defaults of the sets workers generate (worker/eval_assets.h) and of the hints the CLI prints.
 //   pusht  training 8,500 episodes, seed 0, v2; evaluation 200 episodes, seed 1000, v2 (issue 12's models)
 //   cube   training 5,000 episodes, seed 0, v2; evaluation 200 episodes, seed 1000, v2 (issue 12's models;
-//          the training set is 1 M frames, 1.7 GB, ~35 min to collect with --processes 2, ~75 with 2 threads)
+//          the training set is 1 M frames, 1.7 GB, ~75 min to collect with 2 threads, ~35 estimated with --processes 2)
 // An unknown task gets the v1 defaults (MakeTask names the error).
 struct ShippedSets {
   int train_episodes = 0;

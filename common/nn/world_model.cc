@@ -313,10 +313,6 @@ int64_t WorldModel::EncodeFlops() const {
 StatusOr<std::string> EncoderDigest(const std::string& wm_path) {
   PRISM_ASSIGN_OR_RETURN(SafetensorsFile file, SafetensorsFile::Load(wm_path));
   uint64_t h = kFnvOffset;
-  auto fold = [&h](const void* data, size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
-  };
   int count = 0;
   for (const auto& [name, info] : file.tensors()) {  // std::map: sorted by name
     if (name.rfind("encoder.", 0) != 0 && name.rfind("projector.", 0) != 0) continue;
@@ -325,9 +321,9 @@ StatusOr<std::string> EncoderDigest(const std::string& wm_path) {
     for (int64_t d : info.shape) n *= d;
     std::vector<float> v(static_cast<size_t>(n));
     PRISM_RETURN_IF_ERROR(file.ReadF32(name, info.shape, v.data()));
-    fold(name.data(), name.size() + 1);
-    fold(info.shape.data(), info.shape.size() * sizeof(int64_t));
-    fold(v.data(), v.size() * sizeof(float));
+    h = FnvFold(h, name.data(), name.size() + 1);
+    h = FnvFold(h, info.shape.data(), info.shape.size() * sizeof(int64_t));
+    h = FnvFold(h, v.data(), v.size() * sizeof(float));
     ++count;
   }
   if (count == 0) return InvalidArgument("'" + wm_path + "' has no encoder.* or projector.* tensors");

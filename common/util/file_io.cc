@@ -9,16 +9,18 @@
 
 namespace prism {
 
+uint64_t FnvFold(uint64_t h, const void* data, size_t n) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
+
 bool HashFile(const std::string& path, uint64_t* h) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return false;
   std::vector<char> buf(1 << 16);
-  while (in.read(buf.data(), static_cast<std::streamsize>(buf.size())) || in.gcount() > 0) {
-    for (std::streamsize i = 0; i < in.gcount(); ++i) {
-      *h ^= static_cast<unsigned char>(buf[static_cast<size_t>(i)]);
-      *h *= 1099511628211ull;
-    }
-  }
+  while (in.read(buf.data(), static_cast<std::streamsize>(buf.size())) || in.gcount() > 0)
+    *h = FnvFold(*h, buf.data(), static_cast<size_t>(in.gcount()));
   return true;
 }
 

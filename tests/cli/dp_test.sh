@@ -56,12 +56,18 @@ cp "$tmp/wm-a/wm.safetensors" "$tmp/dp1/dp.safetensors" "$tmp/m/"
 ev=(--task pusht --method dp --seed 4 --episodes 4 --data "$tmp/eval.h5" --quiet --json)
 $prism eval "${ev[@]}" --models "$tmp/m" --threads 1 > "$tmp/e1.json"
 $prism eval "${ev[@]}" --models "$tmp/m" --threads 2 > "$tmp/e2.json"
-python3 - "$tmp" <<'PY'
+same_episodes() {  # A.json B.json MESSAGE: the same per-episode outcomes
+  python3 - "$@" <<'PY'
 import json, sys
-tmp = sys.argv[1]
-a, b = (json.load(open(f"{tmp}/e{i}.json")) for i in (1, 2))
+a, b = (json.load(open(f)) for f in sys.argv[1:3])
 key = lambda e: (e["episode"], e["success"], e["steps"], round(e["final_distance"], 9))
-assert [key(e) for e in a["episodes"]] == [key(e) for e in b["episodes"]], "dp outcomes depend on --threads"
+assert [key(e) for e in a["episodes"]] == [key(e) for e in b["episodes"]], sys.argv[3]
+PY
+}
+same_episodes "$tmp/e1.json" "$tmp/e2.json" "dp outcomes depend on --threads"
+python3 - "$tmp/e1.json" <<'PY'
+import json, sys
+a = json.load(open(sys.argv[1]))
 assert a["method"] == "dp" and len(a["episodes"]) == 4
 assert all(e["plan_calls"] >= 1 for e in a["episodes"])
 PY
@@ -80,13 +86,7 @@ $prism train-predictor --encoder "$tmp/wm-a/wm.safetensors" --init "$tmp/wm-a/wm
 cmp -s "$tmp/round/wm.safetensors" "$tmp/wm-a/wm.safetensors" && { echo "the round's world model did not change"; exit 1; }
 cp "$tmp/dp1/dp.safetensors" "$tmp/round/"
 $prism eval "${ev[@]}" --models "$tmp/round" --threads 1 > "$tmp/e3.json"
-python3 - "$tmp" <<'PY'
-import json, sys
-tmp = sys.argv[1]
-a, c = (json.load(open(f"{tmp}/e{i}.json")) for i in (1, 3))
-key = lambda e: (e["episode"], e["success"], e["steps"], round(e["final_distance"], 9))
-assert [key(e) for e in a["episodes"]] == [key(e) for e in c["episodes"]], "dp episodes depend on the predictor"
-PY
+same_episodes "$tmp/e1.json" "$tmp/e3.json" "dp episodes depend on the predictor"
 # A dp file from before the encoder digest (only the whole file's digest) is still checked against the file.
 python3 - "$tmp/dp1/dp.safetensors" "$tmp/old-dp.safetensors" <<'PY'
 import json, struct, sys
