@@ -294,68 +294,68 @@ void HttpApi::Claim(const httplib::Request& req, httplib::Response& res) {
   SendJson(res, 200, (*job)->ToJson(store_.options().lease_ms));
 }
 
-void HttpApi::Heartbeat(const httplib::Request& req, httplib::Response& res) {
-  if (!Authorized(req, res, config_.worker_token, "worker")) return;
+std::optional<HttpApi::LeasedCall> HttpApi::ParseLeasedCall(const httplib::Request& req, httplib::Response& res) {
+  if (!Authorized(req, res, config_.worker_token, "worker")) return std::nullopt;
   auto id = ParseId(req.matches[1]);
-  if (!id) return SendProblem(req, res, 404, "no such job");
+  if (!id) {
+    SendProblem(req, res, 404, "no such job");
+    return std::nullopt;
+  }
   json body = ParseBody(req, res);
-  if (body.is_discarded()) return;
+  if (body.is_discarded()) return std::nullopt;
   auto token = LeaseToken(body, req, res);
-  if (!token) return;
-  auto expires = store_.Heartbeat(*id, *token);
+  if (!token) return std::nullopt;
+  return LeasedCall{*id, std::move(body), std::move(*token)};
+}
+
+void HttpApi::Heartbeat(const httplib::Request& req, httplib::Response& res) {
+  auto call = ParseLeasedCall(req, res);
+  if (!call) return;
+  const int64_t id = call->id;
+  auto expires = store_.Heartbeat(id, call->token);
   if (!expires.ok()) return SendStatus(req, res, expires.status());
-  SendJson(res, 200, {{"id", *id}, {"lease_expires_ms", *expires}, {"lease_seconds", store_.options().lease_ms / 1000.0}});
+  SendJson(res, 200, {{"id", id}, {"lease_expires_ms", *expires}, {"lease_seconds", store_.options().lease_ms / 1000.0}});
 }
 
 void HttpApi::Complete(const httplib::Request& req, httplib::Response& res) {
-  if (!Authorized(req, res, config_.worker_token, "worker")) return;
-  auto id = ParseId(req.matches[1]);
-  if (!id) return SendProblem(req, res, 404, "no such job");
-  json body = ParseBody(req, res);
-  if (body.is_discarded()) return;
-  auto token = LeaseToken(body, req, res);
-  if (!token) return;
+  auto call = ParseLeasedCall(req, res);
+  if (!call) return;
+  const int64_t id = call->id;
+  const json& body = call->body;
   if (!body.contains("records")) return SendProblem(req, res, 400, "missing \"records\": one EpisodeRecord per episode");
   const json run = body.contains("run") ? body["run"] : json::object();
-  auto stored = store_.Complete(*id, *token, body["records"], run);
+  auto stored = store_.Complete(id, call->token, body["records"], run);
   if (!stored.ok()) {
-    spdlog::warn("event=complete_refused job={} reason=\"{}\"", *id, stored.status().message());
+    spdlog::warn("event=complete_refused job={} reason=\"{}\"", id, stored.status().message());
     return SendStatus(req, res, stored.status());
   }
   metrics_.AddEpisodes(*stored);
-  spdlog::info("event=complete job={} episodes={}", *id, *stored);
-  SendJson(res, 200, {{"id", *id}, {"state", "succeeded"}, {"episodes", *stored}});
+  spdlog::info("event=complete job={} episodes={}", id, *stored);
+  SendJson(res, 200, {{"id", id}, {"state", "succeeded"}, {"episodes", *stored}});
 }
 
 void HttpApi::Fail(const httplib::Request& req, httplib::Response& res) {
-  if (!Authorized(req, res, config_.worker_token, "worker")) return;
-  auto id = ParseId(req.matches[1]);
-  if (!id) return SendProblem(req, res, 404, "no such job");
-  json body = ParseBody(req, res);
-  if (body.is_discarded()) return;
-  auto token = LeaseToken(body, req, res);
-  if (!token) return;
+  auto call = ParseLeasedCall(req, res);
+  if (!call) return;
+  const int64_t id = call->id;
+  const json& body = call->body;
   if (!body.contains("error") || !body["error"].is_string())
     return SendProblem(req, res, 400, "missing \"error\" (a string saying what went wrong)");
   std::string error = body["error"].get<std::string>();
   if (error.size() > 8000) error.resize(8000);
-  auto state = store_.Fail(*id, *token, error);
+  auto state = store_.Fail(id, call->token, error);
   if (!state.ok()) return SendStatus(req, res, state.status());
-  spdlog::warn("event=job_failed job={} state={} error=\"{}\"", *id, *state, error);
-  SendJson(res, 200, {{"id", *id}, {"state", *state}});
+  spdlog::warn("event=job_failed job={} state={} error=\"{}\"", id, *state, error);
+  SendJson(res, 200, {{"id", id}, {"state", *state}});
 }
 
 void HttpApi::Release(const httplib::Request& req, httplib::Response& res) {
-  if (!Authorized(req, res, config_.worker_token, "worker")) return;
-  auto id = ParseId(req.matches[1]);
-  if (!id) return SendProblem(req, res, 404, "no such job");
-  json body = ParseBody(req, res);
-  if (body.is_discarded()) return;
-  auto token = LeaseToken(body, req, res);
-  if (!token) return;
-  if (Status st = store_.Release(*id, *token); !st.ok()) return SendStatus(req, res, st);
-  spdlog::info("event=release job={}", *id);
-  SendJson(res, 200, {{"id", *id}, {"state", "queued"}});
+  auto call = ParseLeasedCall(req, res);
+  if (!call) return;
+  const int64_t id = call->id;
+  if (Status st = store_.Release(id, call->token); !st.ok()) return SendStatus(req, res, st);
+  spdlog::info("event=release job={}", id);
+  SendJson(res, 200, {{"id", id}, {"state", "queued"}});
 }
 
 }  // namespace prism::server

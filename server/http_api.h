@@ -3,6 +3,7 @@
 // application/problem+json body; validation never writes a row.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include <httplib.h>
@@ -46,6 +47,14 @@ class HttpApi {
   void Jobs(const httplib::Request& req, httplib::Response& res);
   void Dashboard(const httplib::Request& req, httplib::Response& res);
   void Claim(const httplib::Request& req, httplib::Response& res);
+  // What every call on a leased job carries: /v1/jobs/<id>/..., a JSON object body and its lease token.
+  struct LeasedCall {
+    int64_t id;
+    nlohmann::json body;
+    std::string token;
+  };
+  // Checks the worker token, the job id, the body and its lease token; nullopt when it already answered 4xx.
+  std::optional<LeasedCall> ParseLeasedCall(const httplib::Request& req, httplib::Response& res);
   void Heartbeat(const httplib::Request& req, httplib::Response& res);
   void Complete(const httplib::Request& req, httplib::Response& res);
   void Fail(const httplib::Request& req, httplib::Response& res);
