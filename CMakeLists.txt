@@ -45,13 +45,6 @@ add_library(prism_eigen INTERFACE)
 target_link_libraries(prism_eigen INTERFACE Eigen3::Eigen)
 target_compile_definitions(prism_eigen INTERFACE EIGEN_DONT_PARALLELIZE)
 
-# The git commit, recorded in model provenance and results.
-execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                OUTPUT_VARIABLE PRISM_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT PRISM_GIT_COMMIT)
-  set(PRISM_GIT_COMMIT "unknown")
-endif()
-
 add_subdirectory(common)
 add_subdirectory(common/tasks)
 if(PRISM_WITH_TRAINING)

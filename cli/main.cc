@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include "cli/commands.h"
+#include "common/util/build_commit.h"
 
 namespace prism::cli {
 namespace {
@@ -31,7 +32,7 @@ int main(int argc, char** argv) {
   prism::cli::SetCommandLine(argc, argv);
   CLI::App app{"prism: PRISM (prior-guided imagination sampling in world models) on the CPU"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("prism 0.1.0 (") + PRISM_GIT_COMMIT + ")");
+  app.set_version_flag("--version", std::string("prism 0.1.0 (") + prism::BuildCommit() + ")");
   prism::cli::RegisterDemo(app);
   prism::cli::RegisterBench(app);
   prism::cli::RegisterCollect(app);

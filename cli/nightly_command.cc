@@ -19,6 +19,7 @@
 #include "experiments/nightly.h"
 #include "experiments/provenance.h"
 #include "experiments/sweep_runner.h"
+#include "common/util/build_commit.h"
 
 namespace prism::cli {
 namespace {
@@ -107,7 +108,7 @@ int RunNightly(const NightlyArgs& a) {
     if (!b.ok()) return Fail("plan benchmark: " + b.status().message());
     latency = *b;
   }
-  const json provenance = {{"created", ex::UtcNow()}, {"commit", PRISM_GIT_COMMIT}, {"code", code},
+  const json provenance = {{"created", ex::UtcNow()}, {"commit", prism::BuildCommit()}, {"code", code},
                            {"machine", ex::MachineDescription()}, {"spec", a.spec}, {"planner_override", override_planner}, {"models", models},
                            {"sweep_seconds", sweep_seconds}};
   if (a.update) {
@@ -130,9 +131,9 @@ int RunNightly(const NightlyArgs& a) {
   std::string stamp = ex::UtcNow();
   for (char& c : stamp)
     if (c == ':') c = '-';
-  const std::string file = a.history + "/" + stamp + "-" + PRISM_GIT_COMMIT + ".json";
+  const std::string file = a.history + "/" + stamp + "-" + prism::BuildCommit() + ".json";
   if (Status s = WriteFileAtomic(file, report.dump(2) + "\n"); !s.ok()) return Fail(s.message());
-  const json line = {{"time", provenance["created"]}, {"commit", PRISM_GIT_COMMIT}, {"regression", cmp->regression},
+  const json line = {{"time", provenance["created"]}, {"commit", prism::BuildCommit()}, {"regression", cmp->regression},
                      {"regressions", report["regressions"]}, {"report", file}};
   if (Status s = AppendToFile(a.history + "/history.jsonl", line.dump() + "\n"); !s.ok()) return Fail(s.message());
   if (a.json) {

@@ -21,6 +21,7 @@
 #include "experiments/provenance.h"
 #include "experiments/reproduction_report.h"
 #include "experiments/sweep_runner.h"
+#include "common/util/build_commit.h"
 
 namespace prism::cli {
 namespace {
@@ -70,7 +71,7 @@ int RunReproduce(const ReproduceArgs& a) {
 
   const std::string out_dir = std::filesystem::path(a.out).parent_path().string();
 
-  json run = {{"commit", PRISM_GIT_COMMIT}, {"date", ex::UtcNow()}, {"machine", ex::MachineDescription()},
+  json run = {{"commit", prism::BuildCommit()}, {"date", ex::UtcNow()}, {"machine", ex::MachineDescription()},
               {"command", a.command_line}, {"experiments", json::array()}, {"episodes", a.episodes > 0 ? json(a.episodes) : json(50)}};
   json models = json::object();
   for (const std::string& task : contract::TaskNames()) models[task] = ex::ModelDigest(a.models_dir + "/" + task);
@@ -102,7 +103,7 @@ int RunReproduce(const ReproduceArgs& a) {
     // Stored sweeps are reused only for the same code (this binary's digest), models and evaluation set;
     // --fresh adds the time, so everything runs again.
     const std::string code = ex::ExecutableDigest();  // hashes the binary: once
-    std::string tag = std::string(" @") + PRISM_GIT_COMMIT + " code:" + code + " models pusht:" +
+    std::string tag = std::string(" @") + prism::BuildCommit() + " code:" + code + " models pusht:" +
                       models["pusht"].get<std::string>() + " cube:" + models["cube"].get<std::string>() +
                       " eval:" + std::to_string(a.eval_episodes);
     if (protocol.Mode() != "heldout") tag += " protocol:" + protocol.Mode();  // the spec itself carries the switches

@@ -10,7 +10,16 @@ add_library(prism_util STATIC util/status.cc util/random.cc util/progress.cc uti
             util/subprocess.cc)
 target_include_directories(prism_util PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(prism_util PUBLIC prism_eigen nlohmann_json::nlohmann_json Threads::Threads)
-target_compile_definitions(prism_util PUBLIC PRISM_GIT_COMMIT="${PRISM_GIT_COMMIT}")
+
+# The git commit of the build (common/util/build_commit.h), re-read at every build.
+set(PRISM_BUILD_COMMIT_CC ${CMAKE_BINARY_DIR}/generated/build_commit.cc)
+set(PRISM_BUILD_COMMIT_ARGS -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${PRISM_BUILD_COMMIT_CC}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/util/build_commit.cmake)
+execute_process(COMMAND ${CMAKE_COMMAND} ${PRISM_BUILD_COMMIT_ARGS})  # so the file exists at configure time
+add_custom_target(prism_build_commit_stamp COMMAND ${CMAKE_COMMAND} ${PRISM_BUILD_COMMIT_ARGS}
+                  BYPRODUCTS ${PRISM_BUILD_COMMIT_CC} VERBATIM)
+target_sources(prism_util PRIVATE ${PRISM_BUILD_COMMIT_CC})
+add_dependencies(prism_util prism_build_commit_stamp)
 
 # The planner core: the Planner interface, MPPI and CEM, sampling, PoG fusion, method names, configuration.
 add_library(prism_planning STATIC

@@ -20,6 +20,7 @@
 #include "train/line_plot.h"
 #include "train/schedule.h"
 #include "train/torch_models.h"
+#include "common/util/build_commit.h"
 
 namespace prism::train {
 namespace {
@@ -238,7 +239,7 @@ StatusOr<nlohmann::json> TrainDiffusionPolicy(const DpTrainOptions& o) {
                            {"goals", "hindsight: the frame o steps ahead in the same episode, o uniform in [1, goal_offset]"},
                            {"select_rule", "lowest validation denoising loss of the EMA weights"},
                            {"val", val_entry}, {"train_samples", d.train.size()}, {"val_samples", d.val.size()},
-                           {"git_commit", PRISM_GIT_COMMIT}};
+                           {"git_commit", prism::BuildCommit()}};
     return ExportSafetensors(*ema, o.out,
                              {{"format", "prism-dp-v1"}, {"config", pc.ToJson().dump()}, {"normalizer", range.ToJson().dump()},
                               {"world_model", wm_digest}, {"world_model_encoder", encoder_digest},

@@ -18,6 +18,7 @@
 #include "train/line_plot.h"
 #include "train/schedule.h"
 #include "train/torch_models.h"
+#include "common/util/build_commit.h"
 
 namespace prism::train {
 namespace {
@@ -318,7 +319,7 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
                            {"pad_probability", o.pad_probability},
                            {"select_rule", "lowest val_pred + val_rollout (all datasets' validation windows)"},
                            {"val", val},
-                           {"git_commit", PRISM_GIT_COMMIT}};
+                           {"git_commit", prism::BuildCommit()}};
     std::map<std::string, std::string> meta = {{"config", c.ToJson().dump()},
                                                {"scaler", scaler.ToJson().dump()},
                                                {"format", "prism-world-model-v1"},

@@ -15,6 +15,7 @@
 #include "train/line_plot.h"
 #include "train/schedule.h"
 #include "train/torch_models.h"
+#include "common/util/build_commit.h"
 
 namespace prism::train {
 
@@ -149,7 +150,7 @@ StatusOr<nlohmann::json> TrainPrior(const PriorTrainOptions& o) {
                                                              : "o ~ U[1, " + std::to_string(o.goal_offset_max) + "] ahead"},
                              {"epochs_planned", o.epochs}, {"val_nll", vnll}, {"val_mse_mu", vmse},
                              {"train_nll", sum / count}, {"train_samples", n_train}, {"val_samples", vz.size(0)},
-                             {"wall_seconds", secs}, {"git_commit", PRISM_GIT_COMMIT}};
+                             {"wall_seconds", secs}, {"git_commit", prism::BuildCommit()}};
       PRISM_RETURN_IF_ERROR(ExportSafetensors(*head, o.out,
                                               {{"config", pc.ToJson().dump()}, {"scaler", scaler.ToJson().dump()},
                                                {"format", "prism-prior-head-v1"}, {"provenance", prov.dump()}}));

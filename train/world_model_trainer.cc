@@ -20,6 +20,7 @@
 #include "train/schedule.h"
 #include "train/sigreg.h"
 #include "train/torch_models.h"
+#include "common/util/build_commit.h"
 
 namespace prism::train {
 namespace {
@@ -405,7 +406,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
                              {"select_rule", o.select_by_total ? "total" : "pred_rollout"},
                              {"train_pred", tp},
                              {"wall_seconds", secs},
-                             {"git_commit", PRISM_GIT_COMMIT}};
+                             {"git_commit", prism::BuildCommit()}};
       if (chunked) prov["max_frames_in_memory"] = o.max_frames_in_memory;
       std::map<std::string, std::string> meta = {{"config", c.ToJson().dump()},
                                                  {"scaler", scaler.ToJson().dump()},
@@ -477,7 +478,7 @@ StatusOr<nlohmann::json> RecalibrateWorldModel(const RecalibrateOptions& o) {
 
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   nlohmann::json rec = {{"batches", o.batches}, {"batch", o.batch}, {"data", o.data}, {"before", as_json(before)},
-                        {"after", as_json(after)}, {"seconds", secs}, {"git_commit", PRISM_GIT_COMMIT}};
+                        {"after", as_json(after)}, {"seconds", secs}, {"git_commit", prism::BuildCommit()}};
   prov["bn_recalibration"] = rec;
   meta["provenance"] = prov.dump();
   PRISM_RETURN_IF_ERROR(MakeParents(o.out));

@@ -5,6 +5,7 @@
 #include "common/evaluation/evaluation.h"
 #include "common/contract/job_spec.h"
 #include "common/planning/method.h"
+#include "common/util/build_commit.h"
 
 namespace prism::worker {
 
@@ -43,7 +44,7 @@ StatusOr<JobOutput> RunJob(const json& payload, EvalAssets& assets, int threads,
              {"protocol", o.protocol.ToJson()},
              {"threads", o.threads},
              {"models", models_used},
-             {"git_commit", PRISM_GIT_COMMIT},
+             {"git_commit", prism::BuildCommit()},
              {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
   return out;
 }

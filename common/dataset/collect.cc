@@ -10,6 +10,7 @@
 #include "common/util/progress.h"
 #include "common/util/subprocess.h"
 #include "common/util/random.h"
+#include "common/util/build_commit.h"
 
 namespace prism {
 
@@ -339,7 +340,7 @@ StatusOr<CollectSummary> Collect(const CollectOptions& o) {
                           {"action_dim", probe->action_dim()},
                           {"task_options", probe->options()},
                           {"render_style", probe->render_style()},
-                          {"git_commit", PRISM_GIT_COMMIT}};  // no timings: the same seed gives the same bytes
+                          {"git_commit", prism::BuildCommit()}};  // no timings: the same seed gives the same bytes
   if (o.continue_after_goal) attrs["continue_after_goal"] = true;
   if (!o.recipe.empty()) attrs["recipe"] = o.recipe;
   if (o.pace != 1.0 || o.action_noise_max > 0 || o.detour_probability > 0) {  // only then: older sets keep their attributes

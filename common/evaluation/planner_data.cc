@@ -6,6 +6,7 @@
 #include "common/util/progress.h"
 #include "common/util/random.h"
 #include "common/util/thread_pool.h"
+#include "common/util/build_commit.h"
 
 namespace prism {
 
@@ -74,7 +75,7 @@ StatusOr<PlannerDataSummary> CollectPlannerData(const PlannerDataOptions& po, co
                           {"action_dim", tasks[0]->action_dim()},
                           {"task_options", task_options},
                           {"render_style", tasks[0]->render_style()},
-                          {"git_commit", PRISM_GIT_COMMIT}};
+                          {"git_commit", prism::BuildCommit()}};
   PRISM_RETURN_IF_ERROR(writer->Finish(attrs));
   bar.Finish("planner success " + std::to_string(successes) + "/" + std::to_string(o.episodes));
   return s;

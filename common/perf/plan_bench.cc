@@ -13,6 +13,7 @@
 #include "common/perf/flops_probe.h"
 #include "common/latent/latent_planner.h"
 #include "common/util/random.h"
+#include "common/util/build_commit.h"
 
 namespace prism {
 namespace {
@@ -118,7 +119,7 @@ nlohmann::json CommonFields(const PlanBenchOptions& o, const WorldModel& wm, con
   j["ms_encode_median"] = Percentile(t.encode_ms, 0.5);
   j["world_model_params"] = wm.num_params();
   j["world_model_config"] = wm.config().ToJson();
-  j["git_commit"] = PRISM_GIT_COMMIT;
+  j["git_commit"] = prism::BuildCommit();
   return j;
 }
 
