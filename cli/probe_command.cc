@@ -66,9 +66,16 @@ int RunProbe(const ProbeArgs& a) {
               o.planner.samples, 100 * r->plan_below_expert);
   std::printf("  open loop      expert actions succeed %.0f%%, the plan succeeds %.0f%%; exploited (plan cheaper, fails, expert succeeds) %.0f%%\n",
               100 * r->expert_success_rate, 100 * r->plan_success_rate, 100 * r->exploited);
+  std::printf("                 search missed (plan dearer than the expert's actions, fails, expert succeeds) %.0f%%\n",
+              100 * r->search_missed);
   std::printf("  reality        the frame the plan really reaches: cost / start cost, median %.3f (the model promised the plan's cost);\n"
               "                 the plan ends farther from the goal than it started in %.0f%% of pairs\n",
               r->plan_reached_cost_ratio_median, 100 * r->plan_farther_than_start);
+  std::printf("  by start distance (terciles): pairs, plan succeeds, exploited, search missed, plan / expert / reached cost ratio\n");
+  for (const ProbeBin& b : r->by_start_distance)
+    std::printf("    %8.3f - %-8.3f %3d  %3.0f%%  %3.0f%%  %3.0f%%   %.3f / %.3f / %.3f\n", b.start_distance_lo, b.start_distance_hi,
+                b.pairs, 100 * b.plan_success_rate, 100 * b.exploited, 100 * b.search_missed, b.plan_cost_ratio_median,
+                b.expert_cost_ratio_median, b.plan_reached_cost_ratio_median);
   if (r->bf16) {
     const PrecisionAgreement& g = *r->bf16;
     std::printf("  precision      %s rollouts rank the plan call's candidates (%d rankings): Spearman median %.4f, p05 %.4f, min %.4f;\n"

@@ -155,6 +155,9 @@ void RegisterTrain(CLI::App& app) {
   wm->add_option("--stop-after-epochs", w->o.stop_after_epochs, "stop after this many whole epochs in this run (--resume continues)")
       ->check(CLI::Range(0, 1000000));
   wm->add_flag("--resume", w->o.resume, "continue from <out stem>.ckpt/ after the last whole epoch (same options required)");
+  wm->add_option("--init-from", w->o.init_from,
+                 "start from this wm.safetensors' weights (same config) with a fresh optimiser and schedule: a warm restart")
+      ->check(CLI::ExistingFile);
   wm->add_flag("--json", w->json, "print a JSON summary");
   wm->add_flag("--quiet", w->quiet, "no progress output");
   wm->callback([w] { SetExitCode(RunTrainWm(*w)); });

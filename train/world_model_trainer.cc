@@ -248,6 +248,20 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
   }
 
   TorchWorldModel wm(c);
+  // Draw stream of epochs' subsets and batches: 0 for a fresh run (the historical seeds), 1 for a warm restart.
+  const uint64_t stream = o.init_from.empty() ? 0 : 1;
+  nlohmann::json init_provenance;
+  if (!o.init_from.empty()) {
+    PRISM_ASSIGN_OR_RETURN(SafetensorsFile init, SafetensorsFile::Load(o.init_from));
+    PRISM_ASSIGN_OR_RETURN(nlohmann::json icj, MetadataJson(init, "config"));
+    PRISM_ASSIGN_OR_RETURN(WorldModelConfig ic, WorldModelConfig::FromJson(icj));
+    if (ic.ToJson() != c.ToJson())
+      return InvalidArgument("train-wm: --init-from '" + o.init_from + "' has config " + ic.ToJson().dump() +
+                             ", this run " + c.ToJson().dump());
+    PRISM_RETURN_IF_ERROR(ImportSafetensors(*wm, init));
+    StatusOr<nlohmann::json> ip = MetadataJson(init, "provenance");
+    init_provenance = ip.ok() ? *ip : nlohmann::json(nullptr);
+  }
   torch::optim::AdamW opt(wm->parameters(), torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
   const int64_t n_train_all = static_cast<int64_t>(w.train.size());
   const long steps_per_epoch = o.steps_per_epoch > 0 ? o.steps_per_epoch : std::max<int64_t>(1, n_train_all / o.batch);
@@ -265,10 +279,12 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
   long step = 0;
   int first_epoch = 0;
   double seconds_before = 0;
+  nlohmann::json init_val = nullptr;  // a warm restart's starting validation (below; kept in the checkpoint)
   std::vector<double> ex, tr, va;
-  const nlohmann::json run_key = {{"data", o.data},   {"epochs", o.epochs}, {"steps_per_epoch", steps_per_epoch},
+  nlohmann::json run_key = {{"data", o.data},   {"epochs", o.epochs}, {"steps_per_epoch", steps_per_epoch},
                                   {"batch", o.batch}, {"seed", o.seed},     {"config", c.ToJson()},
                                   {"lr", o.lr},       {"window", o.window}, {"max_frames_in_memory", o.max_frames_in_memory}};
+  if (!o.init_from.empty()) run_key["init_from"] = o.init_from;
   if (o.resume && ckpt.HasState()) {
     PRISM_ASSIGN_OR_RETURN(nlohmann::json st, ckpt.ReadState());
     if (st.value("run", nlohmann::json()) != run_key)
@@ -280,6 +296,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
     best_epoch = st.value("best_epoch", -1);
     epochs = st.value("epochs", nlohmann::json::array());
     seconds_before = st.value("seconds", 0.0);
+    init_val = st.value("init_val", nlohmann::json(nullptr));
     for (const auto& e : epochs) {
       ex.push_back(e["epoch"].get<double>());
       tr.push_back(e["train_pred"].get<double>() + o.sigreg_lambda * e["train_sigreg"].get<double>() +
@@ -287,8 +304,19 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
       va.push_back(e["val_total"].get<double>());
     }
     // The generator as the uninterrupted run left it after validating epoch first_epoch.
-    torch::manual_seed(o.seed + 1000 + static_cast<uint64_t>(first_epoch - 1));
+    torch::manual_seed(o.seed + 1000 + static_cast<uint64_t>(first_epoch - 1) + (stream ? 0x5EED0000u : 0u));
     if (o.progress) std::fprintf(stderr, "train-wm: resuming after epoch %d of %d\n", first_epoch, o.epochs);
+  }
+  // A warm restart validates its starting weights first (the same windows and rule), so the summary says what the
+  // continuation added; the run's own checkpoint rule still picks among its epochs.
+  if (!o.init_from.empty() && first_epoch == 0) {
+    const ValLosses v0 = Validate(wm, val_data, val_rows, o.window, sro, o.seed);
+    init_val = {{"val_pred", v0.pred}, {"val_sigreg", v0.sigreg}, {"val_rollout", v0.rollout},
+                {"val_select", o.select_by_total ? v0.pred + o.sigreg_lambda * v0.sigreg + o.rollout_weight * v0.rollout
+                                                 : v0.pred + o.rollout_weight * v0.rollout}};
+    if (o.progress)
+      std::fprintf(stderr, "train-wm: initialised from %s: val pred %.4f rollout %.4f\n", o.init_from.c_str(), v0.pred, v0.rollout);
+    torch::manual_seed(o.seed + 0x5EED0000u);  // the restart's own stream (a resumed run reseeds above)
   }
   auto elapsed = [&] {
     return seconds_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
@@ -311,7 +339,8 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
       train_rows = torch::tensor(w.train, torch::kLong);
     } else {
       std::vector<int64_t> eps = train_eps;
-      std::mt19937_64 rng(DeriveKey({o.seed, 0xC4u, static_cast<uint64_t>(epoch)}));
+      std::mt19937_64 rng(stream == 0 ? DeriveKey({o.seed, 0xC4u, static_cast<uint64_t>(epoch)})
+                                      : DeriveKey({o.seed, 0xC4u, static_cast<uint64_t>(epoch), stream}));
       std::shuffle(eps.begin(), eps.end(), rng);
       int64_t frames = 0;
       size_t take = 0;
@@ -363,7 +392,8 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
     // Validation on a fixed subset with fixed SIGReg directions, in eval mode (BatchNorm running stats).
     const ValLosses val = Validate(wm, val_data, val_rows, o.window, sro, o.seed);
     const double vp = val.pred, vs = val.sigreg, vr = val.rollout;
-    torch::manual_seed(o.seed + 1000 + static_cast<uint64_t>(epoch));  // training draws stay seeded after val
+    // Training draws stay seeded after validation.
+    torch::manual_seed(o.seed + 1000 + static_cast<uint64_t>(epoch) + (stream ? 0x5EED0000u : 0u));
     // Checkpoints are chosen by the validation prediction + rollout error unless select_by_total: the eval-mode
     // SIGReg term (BatchNorm running statistics) swings 11-137 between epochs and would dominate.
     const double vt = vp + o.sigreg_lambda * vs + o.rollout_weight * vr, tp = sum_pred / std::max(1L, count), ts = sum_sig / std::max(1L, count);
@@ -408,6 +438,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
                              {"wall_seconds", secs},
                              {"git_commit", prism::BuildCommit()}};
       if (chunked) prov["max_frames_in_memory"] = o.max_frames_in_memory;
+      if (!o.init_from.empty()) prov["init_from"] = {{"file", o.init_from}, {"provenance", init_provenance}};
       std::map<std::string, std::string> meta = {{"config", c.ToJson().dump()},
                                                  {"scaler", scaler.ToJson().dump()},
                                                  {"format", "prism-world-model-v1"},
@@ -417,7 +448,8 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
     if (!out_of_time) {  // a whole epoch: checkpoint it (a partial epoch is not resumable bit for bit)
       const nlohmann::json st = {{"run", run_key},   {"epoch", epoch + 1},   {"step", step},
                                  {"best", std::isfinite(best) ? nlohmann::json(best) : nlohmann::json(nullptr)},
-                                 {"best_epoch", best_epoch}, {"epochs", epochs}, {"seconds", secs}};
+                                 {"best_epoch", best_epoch}, {"epochs", epochs}, {"seconds", secs},
+                                 {"init_val", init_val}};
       PRISM_RETURN_IF_ERROR(ckpt.Save(ckpt_items, st));
       if (o.stop_after_epochs > 0 && epoch + 1 - first_epoch >= o.stop_after_epochs && epoch + 1 < o.epochs) {
         stopped_early = true;
@@ -439,7 +471,8 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
                         {"epochs", epochs},       {"wall_seconds", secs},     {"params", params},
                         {"train_windows", n_train_all}, {"val_windows", w.val.size()}, {"stopped_by_time_limit", out_of_time},
                         {"chunked", chunked},     {"resumed_after_epoch", first_epoch}, {"stopped_early", stopped_early},
-                        {"config", c.ToJson()}};
+                        {"config", c.ToJson()}, {"init_from", o.init_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.init_from)},
+                        {"init_val", init_val}};
 }
 
 StatusOr<nlohmann::json> RecalibrateWorldModel(const RecalibrateOptions& o) {

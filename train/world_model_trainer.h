@@ -50,6 +50,11 @@ struct WorldModelTrainOptions {
   // Continue from <out stem>.ckpt/ (model, optimiser, epoch, best, curves), written after every
   // epoch; the options must match. A resumed run is bit-identical to an uninterrupted one at one thread.
   bool resume = false;
+  // Start from the weights of a trained wm.safetensors of the same config (every weight and BatchNorm statistic)
+  // with a fresh optimiser and schedule: a longer training as a warm restart. The episode split stays the seed's
+  // (so validation is the same windows as the run it continues), but the epochs' subsets and batches are drawn
+  // from another stream than the uninitialised run's, so the continuation does not replay its batches.
+  std::string init_from;
   bool progress = true;
 };
 

@@ -46,6 +46,62 @@ nlohmann::json PrecisionAgreement::ToJson() const {
           {"same_best", same_best}};
 }
 
+nlohmann::json ProbeBin::ToJson() const {
+  return {{"start_distance_lo", start_distance_lo},
+          {"start_distance_hi", start_distance_hi},
+          {"pairs", pairs},
+          {"plan_success_rate", plan_success_rate},
+          {"expert_success_rate", expert_success_rate},
+          {"exploited", exploited},
+          {"search_missed", search_missed},
+          {"plan_cost_ratio_median", plan_cost_ratio_median},
+          {"expert_cost_ratio_median", expert_cost_ratio_median},
+          {"plan_reached_cost_ratio_median", plan_reached_cost_ratio_median}};
+}
+
+std::vector<ProbeBin> BinByStartDistance(const std::vector<ProbePair>& pairs, int bins) {
+  std::vector<const ProbePair*> sorted;
+  for (const auto& p : pairs) sorted.push_back(&p);
+  std::stable_sort(sorted.begin(), sorted.end(),
+                   [](const ProbePair* a, const ProbePair* b) { return a->start_distance < b->start_distance; });
+  std::vector<ProbeBin> out;
+  const size_t n = sorted.size();
+  if (bins < 1 || n == 0) return out;
+  for (int b = 0; b < bins; ++b) {
+    const size_t lo = n * static_cast<size_t>(b) / static_cast<size_t>(bins);
+    const size_t hi = n * static_cast<size_t>(b + 1) / static_cast<size_t>(bins);
+    if (hi <= lo) continue;
+    ProbeBin g;
+    g.start_distance_lo = sorted[lo]->start_distance;
+    g.start_distance_hi = sorted[hi - 1]->start_distance;
+    g.pairs = static_cast<int>(hi - lo);
+    std::vector<double> plan_r, expert_r, reached_r;
+    for (size_t i = lo; i < hi; ++i) {
+      const ProbePair& p = *sorted[i];
+      g.plan_success_rate += p.plan_success;
+      g.expert_success_rate += p.expert_success;
+      const bool fails_where_expert_succeeds = !p.plan_success && p.expert_success;
+      g.exploited += fails_where_expert_succeeds && p.cost_plan < p.cost_expert;
+      g.search_missed += fails_where_expert_succeeds && p.cost_plan >= p.cost_expert;
+      if (p.cost_start > 0) {
+        plan_r.push_back(p.cost_plan / p.cost_start);
+        expert_r.push_back(p.cost_expert / p.cost_start);
+        reached_r.push_back(p.cost_plan_reached / p.cost_start);
+      }
+    }
+    const double m = g.pairs;
+    g.plan_success_rate /= m;
+    g.expert_success_rate /= m;
+    g.exploited /= m;
+    g.search_missed /= m;
+    g.plan_cost_ratio_median = Median(plan_r);
+    g.expert_cost_ratio_median = Median(expert_r);
+    g.plan_reached_cost_ratio_median = Median(reached_r);
+    out.push_back(g);
+  }
+  return out;
+}
+
 nlohmann::json ProbeResult::ToJson() const {
   nlohmann::json p = nlohmann::json::array();
   for (const auto& x : pairs) p.push_back(x.ToJson());
@@ -58,10 +114,14 @@ nlohmann::json ProbeResult::ToJson() const {
           {"expert_success_rate", expert_success_rate},
           {"plan_success_rate", plan_success_rate},
           {"exploited", exploited},
+          {"search_missed", search_missed},
           {"plan_reached_cost_ratio_median", plan_reached_cost_ratio_median},
           {"plan_farther_than_start", plan_farther_than_start},
           {"seconds", seconds},
           {"pairs", p}};
+  nlohmann::json bins = nlohmann::json::array();
+  for (const auto& b : by_start_distance) bins.push_back(b.ToJson());
+  j["by_start_distance"] = bins;
   if (bf16) j["bf16"] = bf16->ToJson();
   return j;
 }
@@ -112,7 +172,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   std::vector<double> pooled_score, ratios, reached_ratios;
   std::vector<bool> pooled_success;
   double spearman_sum = 0;
-  int spearman_n = 0, below = 0, exploited = 0, expert_ok = 0, plan_ok = 0, farther = 0;
+  int spearman_n = 0, below = 0, exploited = 0, missed = 0, expert_ok = 0, plan_ok = 0, farther = 0;
   std::vector<double> rank_rho, elite_overlap;  // compare_bf16: per (pair, iteration)
   int same_best = 0;
   const auto t0 = std::chrono::steady_clock::now();
@@ -188,6 +248,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
 
     below += p.cost_plan < p.cost_expert;
     exploited += p.cost_plan < p.cost_expert && !p.plan_success && p.expert_success;
+    missed += p.cost_plan >= p.cost_expert && !p.plan_success && p.expert_success;
     expert_ok += p.expert_success;
     plan_ok += p.plan_success;
     farther += p.plan_distance > p.start_distance;
@@ -207,6 +268,8 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   r.expert_cost_ratio_median = Median(ratios);
   r.plan_below_expert = below / n;
   r.exploited = exploited / n;
+  r.search_missed = missed / n;
+  r.by_start_distance = BinByStartDistance(r.pairs, 3);
   r.plan_reached_cost_ratio_median = Median(reached_ratios);
   r.plan_farther_than_start = farther / n;
   r.expert_success_rate = expert_ok / n;

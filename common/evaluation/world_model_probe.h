@@ -18,7 +18,12 @@
 //     model's cost_plan means the predictor promised a state the plan never reaches.
 // "Exploited" pairs are those where the plan's model cost is below the expert's
 // but the plan fails while the expert's actions succeed: the model, not the
-// search, is wrong there. One plan call per pair (the evaluation makes two).
+// search, is wrong there. "Search missed" pairs are the converse: the plan costs
+// more than the expert's actions in the model and fails where they succeed, so the
+// model ranked the expert's solution better and the planner did not find one as
+// good. Both are also reported per tercile of the start's true distance to the
+// goal (by_start_distance), since near and far pairs fail for different reasons.
+// One plan call per pair (the evaluation makes two).
 #pragma once
 
 #include <optional>
@@ -75,6 +80,21 @@ struct ProbePair {
   nlohmann::json ToJson() const;
 };
 
+// The probe's summary over a subset of the pairs: those whose start_distance lies in [lo, hi].
+struct ProbeBin {
+  double start_distance_lo = 0, start_distance_hi = 0;
+  int pairs = 0;
+  double plan_success_rate = 0, expert_success_rate = 0;
+  double exploited = 0, search_missed = 0;  // fractions of the bin's pairs (see above)
+  double plan_cost_ratio_median = 0;        // cost_plan / cost_start: what the model promised
+  double expert_cost_ratio_median = 0;      // cost_expert / cost_start
+  double plan_reached_cost_ratio_median = 0;  // cost_plan_reached / cost_start: what the plan got
+  nlohmann::json ToJson() const;
+};
+
+// Summaries of the pairs in `bins` groups of (nearly) equal size by start_distance, nearest first.
+std::vector<ProbeBin> BinByStartDistance(const std::vector<ProbePair>& pairs, int bins);
+
 struct ProbeResult {
   std::vector<ProbePair> pairs;
   double spearman_mean = 0;            // mean over pairs with a defined correlation
@@ -84,6 +104,8 @@ struct ProbeResult {
   double plan_below_expert = 0;        // fraction of pairs with cost_plan < cost_expert
   double expert_success_rate = 0, plan_success_rate = 0;
   double exploited = 0;                // fraction: plan cheaper than the expert, plan fails, expert succeeds
+  double search_missed = 0;            // fraction: plan dearer than the expert, plan fails, expert succeeds
+  std::vector<ProbeBin> by_start_distance;  // terciles of start_distance (BinByStartDistance(pairs, 3))
   double plan_reached_cost_ratio_median = 0;  // median of cost_plan_reached / cost_start (cf. the expert's ratio)
   double plan_farther_than_start = 0;  // fraction of pairs where the plan ends farther from the goal than it started
   std::optional<PrecisionAgreement> bf16;  // with ProbeOptions::compare_bf16

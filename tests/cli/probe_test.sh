@@ -28,6 +28,13 @@ farther = sum(x["plan_distance"] > x["start_distance"] for x in p["pairs"]) / 6
 assert abs(p["plan_farther_than_start"] - farther) < 1e-9, (p["plan_farther_than_start"], farther)
 assert p["plan_reached_cost_ratio_median"] >= 0
 assert p["protocol"] == {"goal_offset": 25, "budget": 50}, p["protocol"]  # heldout, written short
+# exploited and search missed split the pairs the plan fails where the expert succeeds; the terciles cover every pair.
+lost = [x for x in p["pairs"] if x["expert_success"] and not x["plan_success"]]
+assert abs(p["exploited"] + p["search_missed"] - len(lost) / 6) < 1e-9, (p["exploited"], p["search_missed"], len(lost))
+bins = p["by_start_distance"]
+assert [b["pairs"] for b in bins] == [2, 2, 2], bins
+assert all(a["start_distance_hi"] <= b["start_distance_lo"] for a, b in zip(bins, bins[1:])), bins
+assert abs(sum(b["plan_success_rate"] * b["pairs"] for b in bins) / 6 - p["plan_success_rate"]) < 1e-9
 '
 # --protocol reaches the probe's options (its JSON reports the switches it ran under).
 $prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 2 --K 8 \

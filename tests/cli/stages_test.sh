@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The two-stage world-model pipeline end to end on a tiny PushT set:
 #   * train-wm with --max-frames-in-memory (chunked epochs) trains, and a run stopped after
-#     epoch 1 and continued with --resume gives the same weights as an uninterrupted one;
+#     epoch 1 and continued with --resume gives the same weights as an uninterrupted one; a warm
+#     restart (--init-from) starts from a trained file's weights and resumes the same way;
 #   * train-predictor (stage 2 on cached latents) is bit-reproducible at one thread, reuses its
 #     latent cache, resumes bit-identically, leaves the encoder's tensors untouched, and a file it
 #     writes loads in the Eigen engine (prism eval runs with it); --predictor-hidden trains a fresh,
@@ -16,8 +17,9 @@ trap 'rm -rf "$tmp"' EXIT
 cfg='{"encoder_channels":[8,16]}'
 $prism collect --task pusht --episodes 16 --seed 3 --image-size 16 --pace 0.6 --detour-probability 0.5 --noise 0.1 --noise-max 0.4 \
   --out "$tmp/train.h5" --quiet --json > "$tmp/collect.json"
-common=(--task pusht --data "$tmp/train.h5" --config "$cfg" --epochs 2 --steps-per-epoch 3 --batch 4 --warmup 2 --threads 1
-        --max-frames-in-memory 600 --quiet --json)
+base=(--task pusht --data "$tmp/train.h5" --epochs 2 --steps-per-epoch 3 --batch 4 --warmup 2 --threads 1
+       --max-frames-in-memory 600 --quiet --json)
+common=("${base[@]}" --config "$cfg")
 $prism train-wm "${common[@]}" --out "$tmp/full/wm.safetensors" > "$tmp/full.json"
 # Stopped after its first epoch (checkpointed), then resumed.
 $prism train-wm "${common[@]}" --out "$tmp/kill/wm.safetensors" --stop-after-epochs 1 > "$tmp/stopped.json"
@@ -41,6 +43,31 @@ r = json.load(open(f"{tmp}/resumed.json"))
 full = json.load(open(f"{tmp}/full.json"))
 assert [e["val_pred"] for e in r["epochs"]] == [e["val_pred"] for e in full["epochs"]], (r["epochs"], full["epochs"])
 assert a.keys() == b.keys() and all(a[k] == b[k] for k in a), "a resumed train-wm differs from an uninterrupted one"
+PY
+
+# A warm restart (--init-from): starts from the trained weights (its starting validation is the file's last
+# epoch's), draws other batches than the run it continues, resumes bit-identically, and refuses another config.
+$prism train-wm "${common[@]}" --init-from "$tmp/full/wm.safetensors" --out "$tmp/warm/wm.safetensors" > "$tmp/warm.json"
+$prism train-wm "${common[@]}" --init-from "$tmp/full/wm.safetensors" --out "$tmp/warm2/wm.safetensors" --stop-after-epochs 1 > /dev/null
+$prism train-wm "${common[@]}" --init-from "$tmp/full/wm.safetensors" --out "$tmp/warm2/wm.safetensors" --resume > "$tmp/warm2.json"
+if $prism train-wm "${base[@]}" --config '{"encoder_channels":[8,8]}' --init-from "$tmp/full/wm.safetensors" \
+     --out "$tmp/bad/wm.safetensors" > /dev/null 2> "$tmp/err"; then
+  echo "--init-from with another config accepted"; exit 1
+fi
+grep -q "has config" "$tmp/err"
+python3 - "$tmp" <<'PY'
+import json, sys
+tmp = sys.argv[1]
+from safetensors_raw import header, tensors
+full, warm, warm2 = (json.load(open(f"{tmp}/{n}.json")) for n in ("full", "warm", "warm2"))
+best = full["epochs"][full["best_epoch"] - 1]
+assert abs(warm["init_val"]["val_pred"] - best["val_pred"]) < 1e-6, (warm["init_val"], best)
+assert warm["init_from"].endswith("full/wm.safetensors") and warm2["init_val"] == warm["init_val"], (warm, warm2)
+assert [e["train_pred"] for e in warm["epochs"]] != [e["train_pred"] for e in full["epochs"]]
+a, b = tensors(f"{tmp}/warm/wm.safetensors"), tensors(f"{tmp}/warm2/wm.safetensors")
+assert a.keys() == b.keys() and all(a[k] == b[k] for k in a), "a resumed warm restart differs from an uninterrupted one"
+prov = json.loads(header(f"{tmp}/warm/wm.safetensors")[1]["provenance"])
+assert prov["init_from"]["file"].endswith("full/wm.safetensors") and prov["init_from"]["provenance"]["epoch"] == full["best_epoch"], prov
 PY
 
 # Stage 2.
