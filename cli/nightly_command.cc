@@ -12,6 +12,7 @@
 #include <spdlog/spdlog.h>
 
 #include "cli/commands.h"
+#include "common/util/build_commit.h"
 #include "common/util/file_io.h"
 #include "experiments/experiment_file.h"
 #include "experiments/latency.h"
@@ -19,7 +20,6 @@
 #include "experiments/nightly.h"
 #include "experiments/provenance.h"
 #include "experiments/sweep_runner.h"
-#include "common/util/build_commit.h"
 
 namespace prism::cli {
 namespace {

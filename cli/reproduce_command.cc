@@ -14,6 +14,7 @@
 #include "cli/commands.h"
 #include "cli/planner_flags.h"
 #include "common/contract/job_spec.h"
+#include "common/util/build_commit.h"
 #include "common/util/file_io.h"
 #include "experiments/experiment_file.h"
 #include "experiments/latency.h"
@@ -21,7 +22,6 @@
 #include "experiments/provenance.h"
 #include "experiments/reproduction_report.h"
 #include "experiments/sweep_runner.h"
-#include "common/util/build_commit.h"
 
 namespace prism::cli {
 namespace {

@@ -12,6 +12,7 @@
 #include "common/nn/model_io.h"
 #include "common/nn/safetensors.h"
 #include "common/nn/world_model.h"
+#include "common/util/build_commit.h"
 #include "common/util/file_io.h"
 #include "common/util/progress.h"
 #include "common/util/random.h"
@@ -20,7 +21,6 @@
 #include "train/line_plot.h"
 #include "train/schedule.h"
 #include "train/torch_models.h"
-#include "common/util/build_commit.h"
 
 namespace prism::train {
 namespace {

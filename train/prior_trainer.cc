@@ -10,12 +10,12 @@
 #include "common/dataset/episode_dataset.h"
 #include "common/dataset/latent_cache.h"
 #include "common/nn/world_model.h"
+#include "common/util/build_commit.h"
 #include "common/util/file_io.h"
 #include "common/util/progress.h"
 #include "train/line_plot.h"
 #include "train/schedule.h"
 #include "train/torch_models.h"
-#include "common/util/build_commit.h"
 
 namespace prism::train {
 

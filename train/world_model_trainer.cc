@@ -11,6 +11,7 @@
 #include "common/dataset/episode_dataset.h"
 #include "common/nn/model_io.h"
 #include "common/planning/action_scaler.h"
+#include "common/util/build_commit.h"
 #include "common/util/file_io.h"
 #include "common/util/progress.h"
 #include "common/util/random.h"
@@ -20,7 +21,6 @@
 #include "train/schedule.h"
 #include "train/sigreg.h"
 #include "train/torch_models.h"
-#include "common/util/build_commit.h"
 
 namespace prism::train {
 namespace {

@@ -2,8 +2,8 @@
 
 #include <chrono>
 
-#include "common/evaluation/evaluation.h"
 #include "common/contract/job_spec.h"
+#include "common/evaluation/evaluation.h"
 #include "common/planning/method.h"
 #include "common/util/build_commit.h"
 

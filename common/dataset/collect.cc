@@ -7,10 +7,10 @@
 #include <mutex>
 #include <thread>
 
-#include "common/util/progress.h"
-#include "common/util/subprocess.h"
-#include "common/util/random.h"
 #include "common/util/build_commit.h"
+#include "common/util/progress.h"
+#include "common/util/random.h"
+#include "common/util/subprocess.h"
 
 namespace prism {
 

@@ -3,10 +3,10 @@
 #include <chrono>
 #include <mutex>
 
+#include "common/util/build_commit.h"
 #include "common/util/progress.h"
 #include "common/util/random.h"
 #include "common/util/thread_pool.h"
-#include "common/util/build_commit.h"
 
 namespace prism {
 

@@ -5,15 +5,15 @@
 #include <chrono>
 #include <vector>
 
+#include "common/latent/latent_planner.h"
 #include "common/nn/diffusion_policy.h"
 #include "common/nn/model_bundle.h"
 #include "common/nn/prior_head.h"
 #include "common/nn/safetensors.h"
 #include "common/nn/world_model.h"
 #include "common/perf/flops_probe.h"
-#include "common/latent/latent_planner.h"
-#include "common/util/random.h"
 #include "common/util/build_commit.h"
+#include "common/util/random.h"
 
 namespace prism {
 namespace {
