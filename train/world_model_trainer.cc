@@ -260,7 +260,19 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
                              ", this run " + c.ToJson().dump());
     PRISM_RETURN_IF_ERROR(ImportSafetensors(*wm, init));
     StatusOr<nlohmann::json> ip = MetadataJson(init, "provenance");
-    init_provenance = ip.ok() ? *ip : nlohmann::json(nullptr);
+    init_provenance = ip.ok() && ip->is_object() ? *ip : nlohmann::json(nullptr);
+    // The same split needs the same training seed and data set; a file that says otherwise would validate on
+    // windows it trained on.
+    if (init_provenance.is_object()) {
+      const nlohmann::json& ip_seed = init_provenance.value("train_seed", nlohmann::json(nullptr));
+      if (ip_seed.is_number_unsigned() && ip_seed.get<uint64_t>() != o.seed)
+        return InvalidArgument("train-wm: --init-from '" + o.init_from + "' was trained with --seed " + ip_seed.dump() +
+                               ", this run has " + std::to_string(o.seed) + " (the episode split would differ)");
+      const nlohmann::json& ip_eps = init_provenance.value("dataset_episodes", nlohmann::json(nullptr));
+      if (ip_eps.is_number_integer() && ip_eps.get<int64_t>() != ds->episodes())
+        return InvalidArgument("train-wm: --init-from '" + o.init_from + "' was trained on " + ip_eps.dump() +
+                               " episodes, '" + o.data + "' has " + std::to_string(ds->episodes()) + " (another data set)");
+    }
   }
   torch::optim::AdamW opt(wm->parameters(), torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
   const int64_t n_train_all = static_cast<int64_t>(w.train.size());

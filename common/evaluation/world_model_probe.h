@@ -80,7 +80,8 @@ struct ProbePair {
   nlohmann::json ToJson() const;
 };
 
-// The probe's summary over a subset of the pairs: those whose start_distance lies in [lo, hi].
+// The probe's summary over a subset of the pairs: a run of them sorted by start_distance, from lo to hi (pairs at
+// the same distance may fall in neighbouring bins, so neighbouring ranges can touch).
 struct ProbeBin {
   double start_distance_lo = 0, start_distance_hi = 0;
   int pairs = 0;

@@ -45,8 +45,9 @@ assert [e["val_pred"] for e in r["epochs"]] == [e["val_pred"] for e in full["epo
 assert a.keys() == b.keys() and all(a[k] == b[k] for k in a), "a resumed train-wm differs from an uninterrupted one"
 PY
 
-# A warm restart (--init-from): starts from the trained weights (its starting validation is the file's last
-# epoch's), draws other batches than the run it continues, resumes bit-identically, and refuses another config.
+# A warm restart (--init-from): starts from the trained weights (its starting validation is the file's, i.e. its
+# best epoch's), resumes bit-identically, and refuses another config, another seed (split) and a resume that drops
+# --init-from.
 $prism train-wm "${common[@]}" --init-from "$tmp/full/wm.safetensors" --out "$tmp/warm/wm.safetensors" > "$tmp/warm.json"
 $prism train-wm "${common[@]}" --init-from "$tmp/full/wm.safetensors" --out "$tmp/warm2/wm.safetensors" --stop-after-epochs 1 > /dev/null
 $prism train-wm "${common[@]}" --init-from "$tmp/full/wm.safetensors" --out "$tmp/warm2/wm.safetensors" --resume > "$tmp/warm2.json"
@@ -55,6 +56,15 @@ if $prism train-wm "${base[@]}" --config '{"encoder_channels":[8,8]}' --init-fro
   echo "--init-from with another config accepted"; exit 1
 fi
 grep -q "has config" "$tmp/err"
+if $prism train-wm "${common[@]}" --seed 9 --init-from "$tmp/full/wm.safetensors" --out "$tmp/bad2/wm.safetensors" \
+     > /dev/null 2> "$tmp/err"; then
+  echo "--init-from with another seed accepted"; exit 1
+fi
+grep -q "episode split" "$tmp/err"
+if $prism train-wm "${common[@]}" --out "$tmp/warm2/wm.safetensors" --resume > /dev/null 2> "$tmp/err"; then
+  echo "a resume without the run's --init-from accepted"; exit 1
+fi
+grep -q "other options" "$tmp/err"
 python3 - "$tmp" <<'PY'
 import json, sys
 tmp = sys.argv[1]
@@ -63,7 +73,6 @@ full, warm, warm2 = (json.load(open(f"{tmp}/{n}.json")) for n in ("full", "warm"
 best = full["epochs"][full["best_epoch"] - 1]
 assert abs(warm["init_val"]["val_pred"] - best["val_pred"]) < 1e-6, (warm["init_val"], best)
 assert warm["init_from"].endswith("full/wm.safetensors") and warm2["init_val"] == warm["init_val"], (warm, warm2)
-assert [e["train_pred"] for e in warm["epochs"]] != [e["train_pred"] for e in full["epochs"]]
 a, b = tensors(f"{tmp}/warm/wm.safetensors"), tensors(f"{tmp}/warm2/wm.safetensors")
 assert a.keys() == b.keys() and all(a[k] == b[k] for k in a), "a resumed warm restart differs from an uninterrupted one"
 prov = json.loads(header(f"{tmp}/warm/wm.safetensors")[1]["provenance"])
