@@ -44,17 +44,17 @@ $prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --
 if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --method oracle_mppi 2>&1); then
   echo "oracle_mppi accepted"; exit 1
 fi
-echo "$err" | grep -q "makes no plan call over a world model" || { echo "unhelpful error: $err"; exit 1; }
+grep -q "makes no plan call over a world model" <<< "$err" || { echo "unhelpful error: $err"; exit 1; }
 if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --method dp 2>&1); then
   echo "dp accepted"; exit 1
 fi
-echo "$err" | grep -q "dp makes no plan call" || { echo "unhelpful error: $err"; exit 1; }
+grep -q "dp makes no plan call" <<< "$err" || { echo "unhelpful error: $err"; exit 1; }
 if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --protocol '{"budget": 0}' 2>&1); then
   echo "budget 0 accepted"; exit 1
 fi
-echo "$err" | grep -q "protocol.budget must be an integer" || { echo "unhelpful error: $err"; exit 1; }
+grep -q "protocol.budget must be an integer" <<< "$err" || { echo "unhelpful error: $err"; exit 1; }
 if err=$($prism planner-data --task pusht --data "$tmp/eval.h5" --out "$tmp/pd.h5" --protocol warm 2>&1); then
   echo "planner-data --protocol warm accepted"; exit 1
 fi
-echo "$err" | grep -q "must be heldout, reference or a JSON object" || { echo "unhelpful error: $err"; exit 1; }
+grep -q "must be heldout, reference or a JSON object" <<< "$err" || { echo "unhelpful error: $err"; exit 1; }
 echo ok

@@ -50,7 +50,7 @@ grep -q "pusht oracle_mppi K=32" "$tmp/degraded" || { echo "regressed cell not n
 # History: one report per compared run, one line each in history.jsonl.
 [ "$(ls "$tmp/history"/*.json | wc -l)" -eq 2 ] || { ls -la "$tmp/history"; echo "want 2 reports"; exit 1; }
 [ "$(wc -l < "$tmp/history/history.jsonl")" -eq 2 ] || { cat "$tmp/history/history.jsonl"; exit 1; }
-tail -1 "$tmp/history/history.jsonl" | grep -q '"regression":true' || { echo "history misses the regression"; exit 1; }
+grep -q '"regression":true' <<< "$(tail -1 "$tmp/history/history.jsonl")" || { echo "history misses the regression"; exit 1; }
 
 # Bad input: exit 2 with a message naming the problem.
 set +e

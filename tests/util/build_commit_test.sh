@@ -23,6 +23,6 @@ mkdir "$d/plain"
 [ "$(stamp "$d/plain")" = "unknown" ] || { echo "outside a checkout: not 'unknown'"; exit 1; }
 # The binary: built from this tree, it names this tree's HEAD (with -dirty when the tree has changes).
 if head=$(git -C "$src" rev-parse --short=12 HEAD 2>/dev/null); then
-  "$prism" --version | grep -q "($head\(-dirty\)\?)" || { echo "prism --version: $("$prism" --version), HEAD is $head"; exit 1; }
+  grep -q "($head\(-dirty\)\?)" <<< "$("$prism" --version)" || { echo "prism --version: $("$prism" --version), HEAD is $head"; exit 1; }
 fi
 echo ok
