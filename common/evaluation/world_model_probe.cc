@@ -59,6 +59,15 @@ nlohmann::json ProbeBin::ToJson() const {
           {"plan_reached_cost_ratio_median", plan_reached_cost_ratio_median}};
 }
 
+namespace {
+// The two failure classes of a pair where the plan fails and the expert's actions succeed: the model ranks
+// the plan better than the expert's actions (exploited) or not (the search missed them). One definition for
+// the overall rates and the per-tercile ones.
+bool FailsWhereExpertSucceeds(const ProbePair& p) { return !p.plan_success && p.expert_success; }
+bool Exploited(const ProbePair& p) { return FailsWhereExpertSucceeds(p) && p.cost_plan < p.cost_expert; }
+bool SearchMissed(const ProbePair& p) { return FailsWhereExpertSucceeds(p) && p.cost_plan >= p.cost_expert; }
+}  // namespace
+
 std::vector<ProbeBin> BinByStartDistance(const std::vector<ProbePair>& pairs, int bins) {
   std::vector<const ProbePair*> sorted;
   for (const auto& p : pairs) sorted.push_back(&p);
@@ -80,9 +89,8 @@ std::vector<ProbeBin> BinByStartDistance(const std::vector<ProbePair>& pairs, in
       const ProbePair& p = *sorted[i];
       g.plan_success_rate += p.plan_success;
       g.expert_success_rate += p.expert_success;
-      const bool fails_where_expert_succeeds = !p.plan_success && p.expert_success;
-      g.exploited += fails_where_expert_succeeds && p.cost_plan < p.cost_expert;
-      g.search_missed += fails_where_expert_succeeds && p.cost_plan >= p.cost_expert;
+      g.exploited += Exploited(p);
+      g.search_missed += SearchMissed(p);
       if (p.cost_start > 0) {
         plan_r.push_back(p.cost_plan / p.cost_start);
         expert_r.push_back(p.cost_expert / p.cost_start);
@@ -247,8 +255,8 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     p.cost_plan_reached = (z - z_goal).squaredNorm();
 
     below += p.cost_plan < p.cost_expert;
-    exploited += p.cost_plan < p.cost_expert && !p.plan_success && p.expert_success;
-    missed += p.cost_plan >= p.cost_expert && !p.plan_success && p.expert_success;
+    exploited += Exploited(p);
+    missed += SearchMissed(p);
     expert_ok += p.expert_success;
     plan_ok += p.plan_success;
     farther += p.plan_distance > p.start_distance;

@@ -122,16 +122,77 @@ void LayerNorm::ForwardInPlace(Eigen::Ref<Eigen::MatrixXf> x) const {
   }
 }
 
-void BiasLayerNormGeluInPlace(const Eigen::VectorXf& bias, const LayerNorm& norm, Eigen::Ref<Eigen::MatrixXf> x) {
-  const float inv_n = 1.0f / static_cast<float>(x.rows());
+LayerNormGelu::LayerNormGelu(const LayerNorm& norm)
+    : weight_s(norm.weight * static_cast<float>(M_SQRT1_2)),
+      bias_s(norm.bias * static_cast<float>(M_SQRT1_2)),
+      eps(norm.eps) {}
+
+namespace {
+
+using Packet = Eigen::internal::packet_traits<float>::type;
+constexpr int kPacketLanes = Eigen::internal::packet_traits<float>::size;
+
+// GELU from u = y / sqrt(2): (1/sqrt 2) u (1 + erf(u)) = 0.5 y (1 + erf(y / sqrt 2)).
+inline Packet GeluOfScaled(const Packet& u) {
+  using namespace Eigen::internal;
+  const Packet hu = pmul(pset1<Packet>(static_cast<float>(M_SQRT1_2)), u);
+  return pmadd(hu, generic_fast_erf_float(u), hu);
+}
+
+// One column of kPackets packets, held in registers: bias, mean, centred variance (two passes over the
+// registers, as LayerNorm::ForwardInPlace), affine (pre-scaled), GELU. Four partial sums per reduction.
+template <int kPackets>
+void BiasLayerNormGeluColumns(const float* bias, const LayerNormGelu& norm, float* x, Eigen::Index cols,
+                              Eigen::Index stride) {
+  using namespace Eigen::internal;
+  static_assert(kPackets % 4 == 0);
+  const float inv_n = 1.0f / static_cast<float>(kPackets * kPacketLanes);
+  const float* w = norm.weight_s.data();
+  const float* b = norm.bias_s.data();
+  for (Eigen::Index c = 0; c < cols; ++c) {
+    float* col = x + c * stride;
+    Packet v[kPackets];
+    for (int i = 0; i < kPackets; ++i) v[i] = padd(ploadu<Packet>(col + i * kPacketLanes), ploadu<Packet>(bias + i * kPacketLanes));
+    Packet s[4] = {v[0], v[1], v[2], v[3]};
+    for (int i = 4; i < kPackets; i += 4)
+      for (int j = 0; j < 4; ++j) s[j] = padd(s[j], v[i + j]);
+    const Packet mean = pset1<Packet>(predux(padd(padd(s[0], s[1]), padd(s[2], s[3]))) * inv_n);
+    for (int i = 0; i < kPackets; ++i) v[i] = psub(v[i], mean);
+    for (int j = 0; j < 4; ++j) s[j] = pmul(v[j], v[j]);
+    for (int i = 4; i < kPackets; i += 4)
+      for (int j = 0; j < 4; ++j) s[j] = pmadd(v[i + j], v[i + j], s[j]);
+    const float var = predux(padd(padd(s[0], s[1]), padd(s[2], s[3]))) * inv_n;
+    const Packet scale = pset1<Packet>(1.0f / std::sqrt(var + norm.eps));
+    for (int i = 0; i < kPackets; ++i) {
+      const Packet u = pmadd(pmul(v[i], scale), ploadu<Packet>(w + i * kPacketLanes), ploadu<Packet>(b + i * kPacketLanes));
+      pstoreu(col + i * kPacketLanes, GeluOfScaled(u));
+    }
+  }
+}
+
+}  // namespace
+
+void BiasLayerNormGeluInPlace(const Eigen::VectorXf& bias, const LayerNormGelu& norm, Eigen::Ref<Eigen::MatrixXf> x) {
+  const Eigen::Index rows = x.rows();
+  if (rows % kPacketLanes == 0) {
+    switch (rows / kPacketLanes) {
+      case 8: return BiasLayerNormGeluColumns<8>(bias.data(), norm, x.data(), x.cols(), x.outerStride());
+      case 12: return BiasLayerNormGeluColumns<12>(bias.data(), norm, x.data(), x.cols(), x.outerStride());
+      case 16: return BiasLayerNormGeluColumns<16>(bias.data(), norm, x.data(), x.cols(), x.outerStride());
+      default: break;
+    }
+  }
+  // Other sizes: the separate steps per column (the column stays in L1), GELU from the pre-scaled form.
+  const float inv_n = 1.0f / static_cast<float>(rows);
   for (Eigen::Index c = 0; c < x.cols(); ++c) {
     auto col = x.col(c).array();
     col += bias.array();
     const float mean = col.sum() * inv_n;
     col -= mean;
     const float var = col.square().sum() * inv_n;
-    col = col * (1.0f / std::sqrt(var + norm.eps)) * norm.weight.array() + norm.bias.array();
-    GeluContiguous(x.col(c).data(), x.rows());
+    col = col * (1.0f / std::sqrt(var + norm.eps)) * norm.weight_s.array() + norm.bias_s.array();
+    col *= static_cast<float>(M_SQRT2);
+    GeluContiguous(x.col(c).data(), rows);
   }
 }
 

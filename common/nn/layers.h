@@ -69,10 +69,21 @@ struct LayerNorm {
   void Params(const std::string& prefix, std::vector<ParamRef>* out);
 };
 
-// x <- GELU(LayerNorm(x + bias)) per column in one pass (each column stays in L1):
-// the predictor's hot path after its GEMM. Same result as the three separate steps
-// up to float rounding of the fused sums.
-void BiasLayerNormGeluInPlace(const Eigen::VectorXf& bias, const LayerNorm& norm, Eigen::Ref<Eigen::MatrixXf> x);
+// A LayerNorm followed by GELU, prepared for BiasLayerNormGeluInPlace: the norm's affine parameters are
+// stored pre-scaled by 1/sqrt(2), so the fused kernel computes u = LN(x)/sqrt(2) directly and
+// GELU = (1/sqrt 2) u (1 + erf(u)) without a multiply per element for erf's argument.
+struct LayerNormGelu {
+  Eigen::VectorXf weight_s, bias_s;  // LayerNorm weight and bias times 1/sqrt(2)
+  float eps = 1e-5f;
+  LayerNormGelu() = default;
+  explicit LayerNormGelu(const LayerNorm& norm);
+};
+
+// x <- GELU(LayerNorm(x + bias)) per column: the predictor's hot path after its GEMM. Where a column is
+// 8 to 16 SIMD packets (e.g. 128-256 rows with AVX-512), one pass per column with the column held in
+// registers (bias, two-pass mean / variance, affine, GELU); otherwise the separate steps column by column.
+// Agrees with LayerNorm::ForwardInPlace then GeluInPlace to float rounding (~1e-6; tests/nn/layers_test.cc).
+void BiasLayerNormGeluInPlace(const Eigen::VectorXf& bias, const LayerNormGelu& norm, Eigen::Ref<Eigen::MatrixXf> x);
 
 // BatchNorm in inference mode: y = (x - running_mean) / sqrt(running_var + eps) * weight + bias,
 // per feature (rows of a (features x batch) matrix, or channels of a (C x HW) feature map).

@@ -1,5 +1,7 @@
 #include "common/nn/world_model.h"
 
+#include <algorithm>
+
 #include "common/nn/model_io.h"
 #include "common/nn/safetensors.h"
 #include "common/util/file_io.h"
@@ -146,6 +148,8 @@ void WorldModel::PrepareRolloutKernels() {
   pred_fc_k_.clear();
   for (size_t l = 1; l < pred_fc_.size(); ++l) pred_fc_k_.emplace_back(pred_fc_[l].weight);
   pred_out_k_ = GemmWeight(pred_out_.weight);
+  pred_norm_gelu_.clear();
+  for (const LayerNorm& n : pred_norm_) pred_norm_gelu_.emplace_back(n);
 }
 
 StatusOr<WorldModel> WorldModel::Random(const WorldModelConfig& config, uint64_t seed) {
@@ -230,12 +234,18 @@ void WorldModel::Rollout(const Eigen::Ref<const Eigen::VectorXf>& history,
   const Eigen::Index steps = k * horizon;
   GemmScratch* scratch = &ws->gemm;
 
-  // Action encoder over every (candidate, step) block at once: the (H*B*A x K) batch
-  // is, in memory, a (B*A x K*H) matrix whose column k*H + h is block h of candidate k.
-  Eigen::Map<const Eigen::MatrixXf, 0, Eigen::OuterStride<>> blocks(candidates.data(), block, steps,
-                                                                     Eigen::OuterStride<>(block));
+  // Action encoder over every (candidate, step) block at once, in step-major order: column s*K + k is
+  // block s of candidate k, so each step's slice of the first layer's action term is one contiguous
+  // (hidden x K) matrix that the step's first layer accumulates onto in place. The (H*B*A x K) batch
+  // holds block s of candidate k at rows [s*B*A, (s+1)*B*A) of column k; one strided copy reorders it.
+  // (Eigen's block assignment runs this element by element with an index division: a plain copy per block.)
+  ws->action_blocks.resize(block, steps);
+  for (Eigen::Index s = 0; s < horizon; ++s)
+    for (Eigen::Index c = 0; c < k; ++c)
+      std::copy_n(candidates.data() + c * candidates.outerStride() + s * block, block,
+                  ws->action_blocks.data() + (s * k + c) * block);
   ws->action_hidden.resize(act_in_.out(), steps);
-  act_in_k_.Multiply(blocks, ws->action_hidden, /*accumulate=*/false);
+  act_in_k_.Multiply(ws->action_blocks, ws->action_hidden, /*accumulate=*/false);
   ws->action_hidden.colwise() += act_in_.bias;
   SiluInPlace(ws->action_hidden);
   ws->action_embed.resize(act_out_.out(), steps);
@@ -249,37 +259,42 @@ void WorldModel::Rollout(const Eigen::Ref<const Eigen::VectorXf>& history,
   // step 0), hist + s the prediction of step s.
   Eigen::MatrixXf& traj = ws->trajectory;
   traj.resize((hist + horizon) * d, k);
-  traj.middleRows((hist - 1) * d, d) = history.tail(d).replicate(1, k);
-  ws->h0.resize(ph, k);
+  // (A copy per column: Eigen's replicate() indexes with a modulo per element.)
+  for (Eigen::Index c = 0; c < k; ++c)
+    std::copy_n(history.data() + history.size() - d, d, traj.data() + c * traj.rows() + (hist - 1) * d);
   ws->h1.resize(ph, k);
   ws->first_step.resize(ph);
+  ws->first_bias.resize(ph);
   const Eigen::VectorXf& b0 = pred_fc_[0].bias;
   for (Eigen::Index s = 0; s < horizon; ++s) {
-    Eigen::Map<const Eigen::MatrixXf, 0, Eigen::OuterStride<>> act(ws->action_proj.data() + s * ph, ph, k,
-                                                                    Eigen::OuterStride<>(ph * horizon));
+    // The first layer's pre-activation of step s, built in place on the step's action term.
+    Eigen::Ref<Eigen::MatrixXf> h0 = ws->action_proj.middleCols(s * k, k);
     // The first layer reads the window of slots s .. s+hist-1. Its history slots are the same for every
-    // candidate: their term is one matrix-vector product; only the `fresh` predicted slots need a GEMM.
+    // candidate: their term is one matrix-vector product, folded into the layer's bias; only the `fresh`
+    // predicted slots need a GEMM.
     const Eigen::Index fresh = std::min(s, hist), shared = hist - fresh;
+    const Eigen::VectorXf* bias0 = &b0;
     if (shared > 0) {
       ws->first_step.noalias() = first_hist_.leftCols(shared * d) * history.segment(s * d, shared * d);
-      ws->h0 = act.colwise() + ws->first_step;
-    } else {
-      ws->h0 = act;
+      ws->first_bias = b0 + ws->first_step;
+      bias0 = &ws->first_bias;
     }
     if (fresh > 0)
-      first_hist_fresh_k_[fresh - 1].Multiply(traj.data() + (s + shared) * d, traj.rows(), k, ws->h0.data(), ph,
+      first_hist_fresh_k_[fresh - 1].Multiply(traj.data() + (s + shared) * d, traj.rows(), k, h0.data(), ph,
                                               /*accumulate=*/true, precision, scratch);
-    BiasLayerNormGeluInPlace(b0, pred_norm_[0], ws->h0);
-    Eigen::MatrixXf* cur = &ws->h0;
-    Eigen::MatrixXf* nxt = &ws->h1;
+    BiasLayerNormGeluInPlace(*bias0, pred_norm_gelu_[0], h0);
+    const float* cur = h0.data();
     for (size_t l = 1; l < pred_fc_.size(); ++l) {
-      pred_fc_k_[l - 1].Multiply(*cur, *nxt, false, precision, scratch);
-      BiasLayerNormGeluInPlace(pred_fc_[l].bias, pred_norm_[l], *nxt);
-      std::swap(cur, nxt);
+      // Layers 1.. alternate between the step's action slice (free once layer 0 has read it) and h1.
+      float* nxt = (cur == ws->h1.data()) ? h0.data() : ws->h1.data();
+      pred_fc_k_[l - 1].Multiply(cur, ph, k, nxt, ph, false, precision, scratch);
+      Eigen::Map<Eigen::MatrixXf> out(nxt, ph, k);
+      BiasLayerNormGeluInPlace(pred_fc_[l].bias, pred_norm_gelu_[l], out);
+      cur = nxt;
     }
     // z_{s+1} = z_s + b_out + W_out h: the residual and bias first, the GEMM accumulates onto them.
     traj.middleRows((hist + s) * d, d) = traj.middleRows((hist + s - 1) * d, d).colwise() + pred_out_.bias;
-    pred_out_k_.Multiply(cur->data(), ph, k, traj.data() + (hist + s) * d, traj.rows(), true, precision, scratch);
+    pred_out_k_.Multiply(cur, ph, k, traj.data() + (hist + s) * d, traj.rows(), true, precision, scratch);
   }
   *final_z = traj.bottomRows(d);
 }

@@ -54,10 +54,12 @@ struct WorldModelConfig {
 
 // Scratch buffers for one thread's rollouts; sized on first use.
 struct RolloutWorkspace {
-  Eigen::MatrixXf action_hidden, action_embed, action_proj;  // per (candidate, step) column
+  // Per (step, candidate) column, step-major: column s*K + k is step s of candidate k.
+  Eigen::MatrixXf action_blocks, action_hidden, action_embed, action_proj;
   Eigen::MatrixXf trajectory;  // ((history + H) * D) x K: slot j = rows [j*D, (j+1)*D)
-  Eigen::MatrixXf h0, h1;      // predictor activations (hidden x K)
-  Eigen::VectorXf first_step;  // hidden: the history term of step 0, shared by all candidates
+  Eigen::MatrixXf h1;          // predictor activations (hidden x K); layer 0 runs in action_proj's slice
+  Eigen::VectorXf first_step;  // hidden: the history term of a step, shared by all candidates
+  Eigen::VectorXf first_bias;  // hidden: the first layer's bias plus that term
   GemmScratch gemm;            // bf16 rollouts: activations rounded for the GEMMs
 };
 
@@ -118,6 +120,7 @@ class WorldModel {
   Linear act_in_, act_out_;
   std::vector<Linear> pred_fc_;
   std::vector<LayerNorm> pred_norm_;
+  std::vector<LayerNormGelu> pred_norm_gelu_;  // pred_norm_ prepared for the fused kernel
   Linear pred_out_;
   RowMatrixXf first_hist_, first_act_;  // pred_fc_[0].weight split into [history | action] columns
   GemmWeight act_in_k_, act_out_k_, first_act_k_, pred_out_k_;

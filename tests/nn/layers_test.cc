@@ -76,6 +76,41 @@ TEST(Layers, LayerNormNormalisesEachColumn) {
   EXPECT_NEAR(x(2, 0), inv + 1, 1e-5);
 }
 
+// GELU(LayerNorm(x + bias)) against the definition in double precision, on both of the kernel's paths: the
+// register-held columns (192 and 128 rows: 12 and 8 AVX-512 packets) and the step-by-step fallback (100, 40
+// rows), for a column block of a larger matrix (outer stride > rows) and columns whose mean dwarfs their spread.
+TEST(Layers, BiasLayerNormGeluMatchesTheDefinitionOnBothPaths) {
+  for (const int rows : {192, 128, 100, 40}) {
+    LayerNorm ln(rows);
+    ln.weight = Eigen::VectorXf::Random(rows) * 2.0f;
+    ln.bias = Eigen::VectorXf::Random(rows);
+    const LayerNormGelu fused(ln);
+    const Eigen::VectorXf bias = Eigen::VectorXf::Random(rows);
+    Eigen::MatrixXf big = Eigen::MatrixXf::Random(rows + 7, 9) * 3.0f;
+    big.col(4).array() += 50.0f;  // mean 50, spread 3
+    big.col(5).setConstant(1.5f);  // zero variance: eps alone
+    const Eigen::MatrixXf before = big;
+    Eigen::Ref<Eigen::MatrixXf> block = big.topRows(rows);
+    BiasLayerNormGeluInPlace(bias, fused, block);
+    for (int c = 0; c < big.cols(); ++c) {
+      // x + bias is a float sum in the contract (as PyTorch's Linear output); the rest in double.
+      const Eigen::VectorXf sum = before.col(c).head(rows) + bias;
+      const Eigen::VectorXd v = sum.cast<double>();
+      const double mean = v.mean();
+      const double var = (v.array() - mean).square().mean();
+      // A float mean carries rounding in proportion to |mean|; centred values inherit it over the spread.
+      const double tol = 5e-6 * (1 + std::abs(mean) / std::sqrt(var + 1e-5) / 8);
+      double worst = 0;
+      for (int r = 0; r < rows; ++r) {
+        const double y = (v(r) - mean) / std::sqrt(var + 1e-5) * ln.weight(r) + ln.bias(r);
+        worst = std::max(worst, std::abs(big(r, c) - 0.5 * y * (1 + std::erf(y / std::sqrt(2.0)))));
+      }
+      EXPECT_LT(worst, tol) << rows << " rows, column " << c;
+      for (int r = rows; r < rows + 7; ++r) EXPECT_EQ(big(r, c), before(r, c)) << "row " << r << " outside the block";
+    }
+  }
+}
+
 TEST(Layers, BatchNormUsesRunningStatistics) {
   BatchNorm bn(2);
   bn.weight << 2, 1;
