@@ -9,7 +9,7 @@ namespace prism::cli {
 namespace {
 
 struct ProbeArgs {
-  std::string task, method = "cem", models, data, planner_json, protocol_json, task_options_json;
+  std::string task, method = "cem", models, data, planner_json, protocol_json, task_options_json, second_opinion;
   int k = 300, pairs = 50;
   uint64_t seed = 0;
   bool json = false, quiet = false, compare_bf16 = false;
@@ -39,6 +39,20 @@ int RunProbe(const ProbeArgs& a) {
   const std::string dir = a.models.empty() ? "models/" + a.task : a.models;
   auto models = ModelBundle::Load(dir, MethodUsesPrior(o.method));  // the probe never runs dp (ProbeWorldModel refuses it)
   if (!models.ok()) return Fail(models.status().ToString(), 1);
+  if (!a.second_opinion.empty()) {
+    // The two models must share the encoder: the probe feeds the second the first one's embeddings.
+    auto d1 = EncoderDigest(dir + "/wm.safetensors");
+    if (!d1.ok()) return Fail(d1.status().ToString(), 1);
+    auto d2 = EncoderDigest(a.second_opinion);
+    if (!d2.ok()) return Fail(d2.status().ToString(), 1);
+    if (*d1 != *d2)
+      return Fail("--second-opinion " + a.second_opinion + " has another encoder than " + dir +
+                  "/wm.safetensors (encoder digests " + d2->substr(0, 12) + " vs " + d1->substr(0, 12) +
+                  "); the second opinion must be a predictor over the same frozen encoder", 1);
+    auto second = WorldModel::Load(a.second_opinion);
+    if (!second.ok()) return Fail(second.status().ToString(), 1);
+    o.second_opinion = std::make_shared<const WorldModel>(std::move(*second));
+  }
   auto r = ProbeWorldModel(o, **data, *models);
   if (!r.ok()) return Fail(r.status().ToString(), 1);
   nlohmann::json j = r->ToJson();
@@ -50,6 +64,7 @@ int RunProbe(const ProbeArgs& a) {
   j["data"] = data_path;
   j["planner"] = o.planner.ToJson();
   j["protocol"] = o.protocol.ToJson();
+  if (!a.second_opinion.empty()) j["second_opinion_model"] = a.second_opinion;
   if (a.json) {
     std::cout << j.dump(2) << "\n";
     return 0;
@@ -83,6 +98,14 @@ int RunProbe(const ProbeArgs& a) {
                 g.precision.c_str(), g.rankings, g.spearman_median, g.spearman_p05, g.spearman_min, o.planner.topk,
                 100 * g.elite_overlap_mean, 100 * g.elite_overlap_min, 100 * g.same_best);
   }
+  if (r->second_opinion) {
+    const SecondOpinion& so = *r->second_opinion;
+    std::printf("  second opinion %s: of the %d exploited pairs, it ranks the plan no better than the expert's actions on %.0f%%,\n"
+                "                 the mean of the two models' final embeddings on %.0f%%; plan cheaper than the expert's actions "
+                "(all pairs): second %.0f%%, mean %.0f%%\n",
+                a.second_opinion.c_str(), so.exploited_pairs, 100 * so.second_not_fooled, 100 * so.mean_not_fooled,
+                100 * so.second_plan_below_expert, 100 * so.mean_plan_below_expert);
+  }
   std::printf("  %.1f s\n", r->seconds);
   return 0;
 }
@@ -107,6 +130,9 @@ void RegisterProbe(CLI::App& app) {
   cmd->add_option("--task-options", a->task_options_json, "simulator options as JSON (pusht: friction, clip_actions)");
   cmd->add_flag("--compare-bf16", a->compare_bf16,
                 "also rescore every iteration's candidates with bf16 rollouts and report how their ranking agrees");
+  cmd->add_option("--second-opinion", a->second_opinion,
+                  "a second world-model file over the same encoder: how it, and the mean of the two models' final "
+                  "embeddings, score the expert's actions and the plan (are the first model's exploits shared?)");
   cmd->add_flag("--json", a->json, "print JSON with per-pair records");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
   cmd->callback([a] { SetExitCode(RunProbe(*a)); });

@@ -28,11 +28,26 @@ bool ExecuteOpenLoop(Task& task, const Eigen::MatrixXf& actions, const TaskState
 }  // namespace
 
 nlohmann::json ProbePair::ToJson() const {
-  return {{"start_row", start_row},           {"goal_row", goal_row},         {"spearman", spearman},
+  nlohmann::json j = {{"start_row", start_row},           {"goal_row", goal_row},         {"spearman", spearman},
           {"cost_start", cost_start},         {"cost_expert", cost_expert},   {"cost_plan", cost_plan},
           {"expert_success", expert_success}, {"plan_success", plan_success}, {"expert_distance", expert_distance},
           {"plan_distance", plan_distance}, {"start_distance", start_distance},
           {"cost_plan_reached", cost_plan_reached}};
+  if (second_cost_expert) {
+    j["second_cost_expert"] = *second_cost_expert;
+    j["second_cost_plan"] = *second_cost_plan;
+    j["mean_cost_expert"] = *mean_cost_expert;
+    j["mean_cost_plan"] = *mean_cost_plan;
+  }
+  return j;
+}
+
+nlohmann::json SecondOpinion::ToJson() const {
+  return {{"exploited_pairs", exploited_pairs},
+          {"second_not_fooled", second_not_fooled},
+          {"mean_not_fooled", mean_not_fooled},
+          {"second_plan_below_expert", second_plan_below_expert},
+          {"mean_plan_below_expert", mean_plan_below_expert}};
 }
 
 nlohmann::json PrecisionAgreement::ToJson() const {
@@ -131,6 +146,7 @@ nlohmann::json ProbeResult::ToJson() const {
   for (const auto& b : by_start_distance) bins.push_back(b.ToJson());
   j["by_start_distance"] = bins;
   if (bf16) j["bf16"] = bf16->ToJson();
+  if (second_opinion) j["second_opinion"] = second_opinion->ToJson();
   return j;
 }
 
@@ -157,6 +173,18 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   const std::optional<ActionScaler> scaler = PlannerActionScaler(wm, prior);
   if (!scaler) return InvalidArgument("probe: the world-model file has no 'scaler' metadata and no prior was given");
 
+  const WorldModel* second = o.second_opinion.get();
+  std::optional<ActionScaler> second_scaler;
+  if (second) {
+    const WorldModelConfig& c2 = second->config();
+    if (c2.embed_dim != c.embed_dim || c2.history != c.history || c2.action_dim != c.action_dim ||
+        c2.action_block != c.action_block)
+      return InvalidArgument("probe: the second-opinion model's embed_dim / history / action_dim / action_block differ "
+                             "from the world model's");
+    second_scaler = PlannerActionScaler(*second, nullptr);
+    if (!second_scaler) return InvalidArgument("probe: the second-opinion model's file has no 'scaler' metadata");
+  }
+
   PRISM_ASSIGN_OR_RETURN(std::vector<StartGoal> sgs, ChooseStartGoals(data, o.protocol, o.seed, o.pairs));
   PRISM_ASSIGN_OR_RETURN(std::unique_ptr<Task> task, MakeTask(o.task, o.task_options));
   if (task->action_dim() != c.action_dim)
@@ -168,7 +196,18 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   EncoderWorkspace enc;
   RolloutWorkspace roll;
   Eigen::VectorXf z_goal, z, history(static_cast<Eigen::Index>(hist) * d), plan;
-  Eigen::MatrixXf expert(a, steps), final_z;
+  Eigen::MatrixXf expert(a, steps), final_z, second_z;
+  SecondOpinion opinion;
+  int second_below = 0, mean_below = 0, second_ok = 0, mean_ok = 0;
+  // The second model's and the mean's costs of raw (unnormalised) actions, given the first model's final embedding.
+  auto second_costs = [&](const Eigen::MatrixXf& raw_actions, const Eigen::VectorXf& first_final, double* cost2,
+                          double* cost_mean) {
+    Eigen::VectorXf n2 = Eigen::Map<const Eigen::VectorXf>(raw_actions.data(), raw_actions.size());
+    second_scaler->Transform(n2.data(), steps);
+    second->Rollout(history, n2, &roll, &second_z);
+    *cost2 = (second_z.col(0) - z_goal).squaredNorm();
+    *cost_mean = (0.5f * (first_final + second_z.col(0)) - z_goal).squaredNorm();
+  };
   Image img;
   auto encode_state = [&](const TaskState& s, Eigen::VectorXf* out) -> Status {
     PRISM_RETURN_IF_ERROR(task->SetState(s));
@@ -220,6 +259,12 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     scaler->Transform(normalised.data(), steps);
     wm.Rollout(history, normalised, &roll, &final_z);
     p.cost_expert = (final_z.col(0) - z_goal).squaredNorm();
+    if (second) {
+      double c2 = 0, cm = 0;
+      second_costs(expert, final_z.col(0), &c2, &cm);
+      p.second_cost_expert = c2;
+      p.mean_cost_expert = cm;
+    }
     PRISM_RETURN_IF_ERROR(task->SetState(data.SimState(sg.start_row)));
     p.expert_success = ExecuteOpenLoop(*task, expert, goal, &p.expert_distance);
 
@@ -247,6 +292,12 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     p.cost_plan = (final_z.col(0) - z_goal).squaredNorm();
     Eigen::MatrixXf raw = Eigen::Map<const Eigen::MatrixXf>(plan.data(), a, steps);
     scaler->Inverse(raw.data(), steps);
+    if (second) {
+      double c2 = 0, cm = 0;
+      second_costs(raw, final_z.col(0), &c2, &cm);
+      p.second_cost_plan = c2;
+      p.mean_cost_plan = cm;
+    }
     PRISM_RETURN_IF_ERROR(task->SetState(data.SimState(sg.start_row)));
     p.start_distance = task->Distance(goal);
     p.plan_success = ExecuteOpenLoop(*task, raw, goal, &p.plan_distance);
@@ -257,6 +308,15 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     below += p.cost_plan < p.cost_expert;
     exploited += Exploited(p);
     missed += SearchMissed(p);
+    if (second) {
+      second_below += *p.second_cost_plan < *p.second_cost_expert;
+      mean_below += *p.mean_cost_plan < *p.mean_cost_expert;
+      if (Exploited(p)) {
+        ++opinion.exploited_pairs;
+        second_ok += *p.second_cost_plan >= *p.second_cost_expert;
+        mean_ok += *p.mean_cost_plan >= *p.mean_cost_expert;
+      }
+    }
     expert_ok += p.expert_success;
     plan_ok += p.plan_success;
     farther += p.plan_distance > p.start_distance;
@@ -278,6 +338,15 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   r.exploited = exploited / n;
   r.search_missed = missed / n;
   r.by_start_distance = BinByStartDistance(r.pairs, 3);
+  if (second) {
+    if (opinion.exploited_pairs > 0) {
+      opinion.second_not_fooled = static_cast<double>(second_ok) / opinion.exploited_pairs;
+      opinion.mean_not_fooled = static_cast<double>(mean_ok) / opinion.exploited_pairs;
+    }
+    opinion.second_plan_below_expert = second_below / n;
+    opinion.mean_plan_below_expert = mean_below / n;
+    r.second_opinion = opinion;
+  }
   r.plan_reached_cost_ratio_median = Median(reached_ratios);
   r.plan_farther_than_start = farther / n;
   r.expert_success_rate = expert_ok / n;

@@ -26,6 +26,7 @@
 // One plan call per pair (the evaluation makes two).
 #pragma once
 
+#include <memory>
 #include <optional>
 
 #include <vector>
@@ -53,6 +54,11 @@ struct ProbeOptions {
   // their ranking with the plan call's own costs (ProbeResult::bf16): the evidence for the bf16
   // precision option (small_gemm.h). Needs a CPU with AVX512-BF16 (else the result says fp32 ran).
   bool compare_bf16 = false;
+  // Also score the expert's actions and the returned plan with a second world model over the same encoder
+  // (the caller checks EncoderDigest; each model normalises actions with its own scaler), and with the mean of
+  // the two models' predicted final embeddings: would a second model, or the two averaged, have been fooled by
+  // the plans that exploit the first (ProbeResult::second_opinion)? Null: not run.
+  std::shared_ptr<const WorldModel> second_opinion;
 };
 
 // How bf16 rollouts rank the plan call's candidates against the planner's own precision, over every
@@ -77,6 +83,9 @@ struct ProbePair {
   bool expert_success = false, plan_success = false;  // open loop, 25 steps, success latched
   double expert_distance = 0, plan_distance = 0;      // Task::Distance after the 25 steps
   double start_distance = 0;                          // Task::Distance at the start
+  // With ProbeOptions::second_opinion: the second model's costs of the expert's actions and of the plan, and those
+  // of the mean of the two models' final embeddings.
+  std::optional<double> second_cost_expert, second_cost_plan, mean_cost_expert, mean_cost_plan;
   nlohmann::json ToJson() const;
 };
 
@@ -90,6 +99,19 @@ struct ProbeBin {
   double plan_cost_ratio_median = 0;        // cost_plan / cost_start: what the model promised
   double expert_cost_ratio_median = 0;      // cost_expert / cost_start
   double plan_reached_cost_ratio_median = 0;  // cost_plan_reached / cost_start: what the plan got
+  nlohmann::json ToJson() const;
+};
+
+// The second model's view of the first model's failures (ProbeOptions::second_opinion). Of the pairs the first
+// model's plan exploits (plan cheaper than the expert's actions, plan fails, expert succeeds): the fraction where
+// the second model ranks the plan no better than the expert's actions (it would not have been fooled by that
+// plan), and the same for the mean of the two models' final embeddings (what a two-member ensemble's cost would
+// say). Over all pairs: how often the second model also ranks the plan below the expert's actions.
+struct SecondOpinion {
+  int exploited_pairs = 0;
+  double second_not_fooled = 0, mean_not_fooled = 0;  // fractions of exploited_pairs (0 when there are none)
+  double second_plan_below_expert = 0;                // fraction of all pairs
+  double mean_plan_below_expert = 0;                  // fraction of all pairs
   nlohmann::json ToJson() const;
 };
 
@@ -110,6 +132,7 @@ struct ProbeResult {
   double plan_reached_cost_ratio_median = 0;  // median of cost_plan_reached / cost_start (cf. the expert's ratio)
   double plan_farther_than_start = 0;  // fraction of pairs where the plan ends farther from the goal than it started
   std::optional<PrecisionAgreement> bf16;  // with ProbeOptions::compare_bf16
+  std::optional<SecondOpinion> second_opinion;  // with ProbeOptions::second_opinion
   double seconds = 0;
   nlohmann::json ToJson() const;
 };

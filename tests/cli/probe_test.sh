@@ -36,6 +36,28 @@ assert [b["pairs"] for b in bins] == [2, 2, 2], bins
 assert all(a["start_distance_hi"] <= b["start_distance_lo"] for a, b in zip(bins, bins[1:])), bins
 assert abs(sum(b["plan_success_rate"] * b["pairs"] for b in bins) / 6 - p["plan_success_rate"]) < 1e-9
 '
+# --second-opinion with the same file: the second model's costs are the first's (to the rounding of the plan's trip
+# through the action scaler and back), so it is fooled wherever the first is.
+$prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 6 --K 16 \
+  --planner '{"iterations": 2}' --second-opinion "$root/models/pusht/wm.safetensors" --quiet --json |
+  python3 -c '
+import json, sys
+p = json.load(sys.stdin)
+s = p["second_opinion"]
+close = lambda a, b: abs(a - b) <= 1e-5 * max(1.0, abs(b))  # the plan goes through its scaler and back: float rounding
+for x in p["pairs"]:
+    assert x["second_cost_expert"] == x["cost_expert"] and close(x["second_cost_plan"], x["cost_plan"]), x
+    assert close(x["mean_cost_plan"], x["cost_plan"]) and close(x["mean_cost_expert"], x["cost_expert"]), x
+exploited = sum(x["expert_success"] and not x["plan_success"] and x["cost_plan"] < x["cost_expert"] for x in p["pairs"])
+assert s["exploited_pairs"] == exploited and s["second_not_fooled"] == 0, s
+assert abs(s["second_plan_below_expert"] - p["plan_below_expert"]) < 1e-9, (s, p["plan_below_expert"])
+'
+# A second opinion over another encoder is refused by name.
+if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 1 --K 8 \
+    --second-opinion "$root/models/pusht-v1/wm.safetensors" 2>&1); then
+  echo "a second opinion over another encoder accepted"; exit 1
+fi
+grep -q "has another encoder" <<< "$err" || { echo "unhelpful error: $err"; exit 1; }
 # --protocol reaches the probe's options (its JSON reports the switches it ran under).
 $prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 2 --K 8 \
   --planner '{"iterations": 1}' --protocol '{"history": 1}' --quiet --json |
