@@ -32,7 +32,9 @@ nlohmann::json ProbePair::ToJson() const {
           {"cost_start", cost_start},         {"cost_expert", cost_expert},   {"cost_plan", cost_plan},
           {"expert_success", expert_success}, {"plan_success", plan_success}, {"expert_distance", expert_distance},
           {"plan_distance", plan_distance}, {"start_distance", start_distance},
-          {"cost_plan_reached", cost_plan_reached}};
+          {"cost_plan_reached", cost_plan_reached},
+          {"expert_action_abs_mean", expert_action_abs_mean}, {"plan_action_abs_mean", plan_action_abs_mean},
+          {"expert_at_bound", expert_at_bound},   {"plan_at_bound", plan_at_bound}};
   if (second_cost_expert) {
     j["second_cost_expert"] = *second_cost_expert;
     j["second_cost_plan"] = *second_cost_plan;
@@ -198,6 +200,18 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   Eigen::VectorXf z_goal, z, history(static_cast<Eigen::Index>(hist) * d), plan;
   Eigen::MatrixXf expert(a, steps), final_z, second_z;
   SecondOpinion opinion;
+  const Eigen::VectorXf box_low = task->action_low(), box_high = task->action_high();
+  // Mean |a| and the fraction of coordinates within 1 % of the box's width of either bound.
+  auto action_stats = [&](const Eigen::MatrixXf& actions, double* abs_mean, double* at_bound) {
+    *abs_mean = actions.cwiseAbs().mean();
+    int near = 0;
+    for (Eigen::Index t = 0; t < actions.cols(); ++t)
+      for (Eigen::Index i = 0; i < actions.rows(); ++i) {
+        const float tol = 0.01f * (box_high(i) - box_low(i));
+        near += actions(i, t) <= box_low(i) + tol || actions(i, t) >= box_high(i) - tol;
+      }
+    *at_bound = static_cast<double>(near) / static_cast<double>(actions.size());
+  };
   int second_below = 0, mean_below = 0, second_ok = 0, mean_ok = 0;
   // The second model's and the mean's costs of raw (unnormalised) actions, given the first model's final embedding.
   auto second_costs = [&](const Eigen::MatrixXf& raw_actions, const Eigen::VectorXf& first_final, double* cost2,
@@ -267,6 +281,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     }
     PRISM_RETURN_IF_ERROR(task->SetState(data.SimState(sg.start_row)));
     p.expert_success = ExecuteOpenLoop(*task, expert, goal, &p.expert_distance);
+    action_stats(expert, &p.expert_action_abs_mean, &p.expert_at_bound);
 
     // One plan call, executed open loop.
     PlanCallStats ps;
@@ -301,6 +316,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     PRISM_RETURN_IF_ERROR(task->SetState(data.SimState(sg.start_row)));
     p.start_distance = task->Distance(goal);
     p.plan_success = ExecuteOpenLoop(*task, raw, goal, &p.plan_distance);
+    action_stats(raw, &p.plan_action_abs_mean, &p.plan_at_bound);
     PRISM_RETURN_IF_ERROR(task->Render(c.image_size, &img));
     PRISM_RETURN_IF_ERROR(wm.Encode(img, &enc, &z));
     p.cost_plan_reached = (z - z_goal).squaredNorm();

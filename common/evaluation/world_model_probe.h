@@ -83,6 +83,10 @@ struct ProbePair {
   bool expert_success = false, plan_success = false;  // open loop, 25 steps, success latched
   double expert_distance = 0, plan_distance = 0;      // Task::Distance after the 25 steps
   double start_distance = 0;                          // Task::Distance at the start
+  // The executed actions (task units): mean |a| and the fraction of coordinates within 1 % of the task's action
+  // box, for the expert's actions and the plan (do the plans a model is fooled by live where the data is thin?).
+  double expert_action_abs_mean = 0, plan_action_abs_mean = 0;
+  double expert_at_bound = 0, plan_at_bound = 0;
   // With ProbeOptions::second_opinion: the second model's costs of the expert's actions and of the plan, and those
   // of the mean of the two models' final embeddings.
   std::optional<double> second_cost_expert, second_cost_plan, mean_cost_expert, mean_cost_plan;

@@ -27,6 +27,10 @@ assert all(x["start_distance"] > 0 for x in p["pairs"]), [x["start_distance"] fo
 farther = sum(x["plan_distance"] > x["start_distance"] for x in p["pairs"]) / 6
 assert abs(p["plan_farther_than_start"] - farther) < 1e-9, (p["plan_farther_than_start"], farther)
 assert p["plan_reached_cost_ratio_median"] >= 0
+# Action statistics: the PushT action box is [-1, 1]; the expert moves; the plan never leaves the box.
+for x in p["pairs"]:
+    assert 0 < x["expert_action_abs_mean"] <= 1 and 0 <= x["plan_action_abs_mean"] <= 1, x
+    assert 0 <= x["expert_at_bound"] <= 1 and 0 <= x["plan_at_bound"] <= 1, x
 assert p["protocol"] == {"goal_offset": 25, "budget": 50}, p["protocol"]  # heldout, written short
 # exploited and search missed split the pairs the plan fails where the expert succeeds; the terciles cover every pair.
 lost = [x for x in p["pairs"] if x["expert_success"] and not x["plan_success"]]
