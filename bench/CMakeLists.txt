@@ -1,7 +1,8 @@
 add_executable(plan_benchmark plan_benchmark.cc)
 target_link_libraries(plan_benchmark PRIVATE prism_common benchmark::benchmark)
 
-# The rollout's GEMM shapes per library (Eigen, libxsmm) and precision (fp32, bf16).
+# The rollout's GEMM shapes per library (Eigen, libxsmm) and precision (fp32, bf16), and the fused
+# bias + LayerNorm + GELU step against the separate steps.
 add_executable(gemm_benchmark gemm_benchmark.cc)
 target_link_libraries(gemm_benchmark PRIVATE prism_nn benchmark::benchmark)
 

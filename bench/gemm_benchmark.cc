@@ -4,8 +4,12 @@
 //   192x192 (history and hidden layers of the default predictor), 64x192 (output), 192x32 (action
 //   half of the first layer, over K*H = 5K columns), 256x256 (a wider predictor).
 //   build/bench/gemm_benchmark --benchmark_filter='Gemm/.*/192/192/128'
+// Beside them, the element-wise step after each hidden GEMM: bias + LayerNorm + GELU over a hidden x K
+// block, the fused kernel (BiasLayerNormGeluInPlace) against the separate steps it replaced.
+//   build/bench/gemm_benchmark --benchmark_filter='BiasLayerNormGelu'
 #include <benchmark/benchmark.h>
 
+#include "common/nn/layers.h"
 #include "common/nn/small_gemm.h"
 
 namespace prism {
@@ -43,6 +47,31 @@ void Shapes(benchmark::internal::Benchmark* b) {
 BENCHMARK_CAPTURE(BM_Gemm, eigen_fp32, GemmBackend::kEigen, Precision::kFp32)->Apply(Shapes);
 BENCHMARK_CAPTURE(BM_Gemm, xsmm_fp32, GemmBackend::kXsmm, Precision::kFp32)->Apply(Shapes);
 BENCHMARK_CAPTURE(BM_Gemm, xsmm_bf16, GemmBackend::kXsmm, Precision::kBf16)->Apply(Shapes);
+
+// rows x K activations; each iteration restores the input first (a copy, in both variants).
+void BM_BiasLayerNormGelu(benchmark::State& state, bool fused) {
+  const int rows = static_cast<int>(state.range(0)), k = static_cast<int>(state.range(1));
+  LayerNorm norm(rows);
+  norm.weight = Eigen::VectorXf::Random(rows);
+  norm.bias = Eigen::VectorXf::Random(rows);
+  const LayerNormGelu prepared(norm);
+  const Eigen::VectorXf bias = Eigen::VectorXf::Random(rows);
+  const Eigen::MatrixXf input = Eigen::MatrixXf::Random(rows, k) * 3.0f;
+  Eigen::MatrixXf x(rows, k);
+  for (auto _ : state) {
+    x = input;
+    if (fused) {
+      BiasLayerNormGeluInPlace(bias, prepared, x);
+    } else {
+      x.colwise() += bias;
+      norm.ForwardInPlace(x);
+      GeluInPlace(x);
+    }
+    benchmark::DoNotOptimize(x.data());
+  }
+}
+BENCHMARK_CAPTURE(BM_BiasLayerNormGelu, fused, true)->Args({192, 128})->Args({256, 128});
+BENCHMARK_CAPTURE(BM_BiasLayerNormGelu, separate_steps, false)->Args({192, 128})->Args({256, 128});
 
 }  // namespace
 }  // namespace prism

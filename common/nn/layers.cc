@@ -170,6 +170,19 @@ void BiasLayerNormGeluColumns(const float* bias, const LayerNormGelu& norm, floa
   }
 }
 
+// GeluOfScaled over n contiguous values, in whole packets (a zero-padded copy for the tail, as GeluContiguous).
+void GeluOfScaledContiguous(float* data, Eigen::Index n) {
+  using namespace Eigen::internal;
+  Eigen::Index i = 0;
+  for (; i + kPacketLanes <= n; i += kPacketLanes) pstoreu(data + i, GeluOfScaled(ploadu<Packet>(data + i)));
+  if (i < n) {
+    alignas(64) float tail[kPacketLanes] = {};
+    std::memcpy(tail, data + i, static_cast<size_t>(n - i) * sizeof(float));
+    pstoreu(tail, GeluOfScaled(ploadu<Packet>(tail)));
+    std::memcpy(data + i, tail, static_cast<size_t>(n - i) * sizeof(float));
+  }
+}
+
 }  // namespace
 
 void BiasLayerNormGeluInPlace(const Eigen::VectorXf& bias, const LayerNormGelu& norm, Eigen::Ref<Eigen::MatrixXf> x) {
@@ -182,7 +195,7 @@ void BiasLayerNormGeluInPlace(const Eigen::VectorXf& bias, const LayerNormGelu& 
       default: break;
     }
   }
-  // Other sizes: the separate steps per column (the column stays in L1), GELU from the pre-scaled form.
+  // Other sizes: the separate steps per column (the column stays in L1), GELU of the pre-scaled values.
   const float inv_n = 1.0f / static_cast<float>(rows);
   for (Eigen::Index c = 0; c < x.cols(); ++c) {
     auto col = x.col(c).array();
@@ -191,8 +204,7 @@ void BiasLayerNormGeluInPlace(const Eigen::VectorXf& bias, const LayerNormGelu& 
     col -= mean;
     const float var = col.square().sum() * inv_n;
     col = col * (1.0f / std::sqrt(var + norm.eps)) * norm.weight_s.array() + norm.bias_s.array();
-    col *= static_cast<float>(M_SQRT2);
-    GeluContiguous(x.col(c).data(), rows);
+    GeluOfScaledContiguous(x.col(c).data(), rows);
   }
 }
 

@@ -263,7 +263,6 @@ void WorldModel::Rollout(const Eigen::Ref<const Eigen::VectorXf>& history,
   for (Eigen::Index c = 0; c < k; ++c)
     std::copy_n(history.data() + history.size() - d, d, traj.data() + c * traj.rows() + (hist - 1) * d);
   ws->h1.resize(ph, k);
-  ws->first_step.resize(ph);
   ws->first_bias.resize(ph);
   const Eigen::VectorXf& b0 = pred_fc_[0].bias;
   for (Eigen::Index s = 0; s < horizon; ++s) {
@@ -275,8 +274,8 @@ void WorldModel::Rollout(const Eigen::Ref<const Eigen::VectorXf>& history,
     const Eigen::Index fresh = std::min(s, hist), shared = hist - fresh;
     const Eigen::VectorXf* bias0 = &b0;
     if (shared > 0) {
-      ws->first_step.noalias() = first_hist_.leftCols(shared * d) * history.segment(s * d, shared * d);
-      ws->first_bias = b0 + ws->first_step;
+      ws->first_bias.noalias() = first_hist_.leftCols(shared * d) * history.segment(s * d, shared * d);
+      ws->first_bias += b0;
       bias0 = &ws->first_bias;
     }
     if (fresh > 0)

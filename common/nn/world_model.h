@@ -58,8 +58,7 @@ struct RolloutWorkspace {
   Eigen::MatrixXf action_blocks, action_hidden, action_embed, action_proj;
   Eigen::MatrixXf trajectory;  // ((history + H) * D) x K: slot j = rows [j*D, (j+1)*D)
   Eigen::MatrixXf h1;          // predictor activations (hidden x K); layer 0 runs in action_proj's slice
-  Eigen::VectorXf first_step;  // hidden: the history term of a step, shared by all candidates
-  Eigen::VectorXf first_bias;  // hidden: the first layer's bias plus that term
+  Eigen::VectorXf first_bias;  // hidden: the first layer's bias plus the step's history term (shared by all candidates)
   GemmScratch gemm;            // bf16 rollouts: activations rounded for the GEMMs
 };
 
