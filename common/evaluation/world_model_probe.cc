@@ -34,7 +34,8 @@ nlohmann::json ProbePair::ToJson() const {
           {"plan_distance", plan_distance}, {"start_distance", start_distance},
           {"cost_plan_reached", cost_plan_reached},
           {"expert_action_abs_mean", expert_action_abs_mean}, {"plan_action_abs_mean", plan_action_abs_mean},
-          {"expert_at_bound", expert_at_bound},   {"plan_at_bound", plan_at_bound}};
+          {"expert_at_bound", expert_at_bound},   {"plan_at_bound", plan_at_bound},
+          {"expert_progress", expert_progress},   {"expert_off_axis", expert_off_axis}};
   if (second_cost_expert) {
     j["second_cost_expert"] = *second_cost_expert;
     j["second_cost_plan"] = *second_cost_plan;
@@ -73,7 +74,9 @@ nlohmann::json ProbeBin::ToJson() const {
           {"search_missed", search_missed},
           {"plan_cost_ratio_median", plan_cost_ratio_median},
           {"expert_cost_ratio_median", expert_cost_ratio_median},
-          {"plan_reached_cost_ratio_median", plan_reached_cost_ratio_median}};
+          {"plan_reached_cost_ratio_median", plan_reached_cost_ratio_median},
+          {"expert_progress_median", expert_progress_median},
+          {"expert_off_axis_share_median", expert_off_axis_share_median}};
 }
 
 namespace {
@@ -83,6 +86,23 @@ namespace {
 bool FailsWhereExpertSucceeds(const ProbePair& p) { return !p.plan_success && p.expert_success; }
 bool Exploited(const ProbePair& p) { return FailsWhereExpertSucceeds(p) && p.cost_plan < p.cost_expert; }
 bool SearchMissed(const ProbePair& p) { return FailsWhereExpertSucceeds(p) && p.cost_plan >= p.cost_expert; }
+}  // namespace
+
+PredictionErrorSplit SplitPredictionError(const Eigen::Ref<const Eigen::VectorXf>& z_start,
+                                          const Eigen::Ref<const Eigen::VectorXf>& z_pred,
+                                          const Eigen::Ref<const Eigen::VectorXf>& z_goal) {
+  const Eigen::VectorXd u = (z_goal - z_start).cast<double>(), v = (z_pred - z_start).cast<double>();
+  PredictionErrorSplit s;
+  const double uu = u.squaredNorm();
+  if (uu > 0) s.progress = v.dot(u) / uu;
+  s.off_axis = (v - s.progress * u).squaredNorm();
+  return s;
+}
+
+namespace {
+
+double OffAxisShare(const ProbePair& p) { return p.cost_expert > 0 ? p.expert_off_axis / p.cost_expert : 0; }
+
 }  // namespace
 
 std::vector<ProbeBin> BinByStartDistance(const std::vector<ProbePair>& pairs, int bins) {
@@ -101,9 +121,11 @@ std::vector<ProbeBin> BinByStartDistance(const std::vector<ProbePair>& pairs, in
     g.start_distance_lo = sorted[lo]->start_distance;
     g.start_distance_hi = sorted[hi - 1]->start_distance;
     g.pairs = static_cast<int>(hi - lo);
-    std::vector<double> plan_r, expert_r, reached_r;
+    std::vector<double> plan_r, expert_r, reached_r, progress, off_share;
     for (size_t i = lo; i < hi; ++i) {
       const ProbePair& p = *sorted[i];
+      progress.push_back(p.expert_progress);
+      off_share.push_back(OffAxisShare(p));
       g.plan_success_rate += p.plan_success;
       g.expert_success_rate += p.expert_success;
       g.exploited += Exploited(p);
@@ -122,6 +144,8 @@ std::vector<ProbeBin> BinByStartDistance(const std::vector<ProbePair>& pairs, in
     g.plan_cost_ratio_median = Median(plan_r);
     g.expert_cost_ratio_median = Median(expert_r);
     g.plan_reached_cost_ratio_median = Median(reached_r);
+    g.expert_progress_median = Median(progress);
+    g.expert_off_axis_share_median = Median(off_share);
     out.push_back(g);
   }
   return out;
@@ -142,6 +166,8 @@ nlohmann::json ProbeResult::ToJson() const {
           {"search_missed", search_missed},
           {"plan_reached_cost_ratio_median", plan_reached_cost_ratio_median},
           {"plan_farther_than_start", plan_farther_than_start},
+          {"expert_progress_median", expert_progress_median},
+          {"expert_off_axis_share_median", expert_off_axis_share_median},
           {"seconds", seconds},
           {"pairs", p}};
   nlohmann::json bins = nlohmann::json::array();
@@ -197,7 +223,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   const int a = c.action_dim, d = c.embed_dim, hist = c.history;
   EncoderWorkspace enc;
   RolloutWorkspace roll;
-  Eigen::VectorXf z_goal, z, history(static_cast<Eigen::Index>(hist) * d), plan;
+  Eigen::VectorXf z_goal, z, z_start, history(static_cast<Eigen::Index>(hist) * d), plan;
   Eigen::MatrixXf expert(a, steps), final_z, second_z;
   SecondOpinion opinion;
   const Eigen::VectorXf box_low = task->action_low(), box_high = task->action_high();
@@ -254,6 +280,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
       const double cost = (z - z_goal).squaredNorm();
       if (row == sg.start_row) {
         p.cost_start = cost;
+        z_start = z;
         for (int h = 0; h < hist; ++h) history.segment(static_cast<Eigen::Index>(h) * d, d) = z;  // padded as at an episode's start
       }
       emb.push_back(cost);
@@ -273,6 +300,9 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     scaler->Transform(normalised.data(), steps);
     wm.Rollout(history, normalised, &roll, &final_z);
     p.cost_expert = (final_z.col(0) - z_goal).squaredNorm();
+    const PredictionErrorSplit split = SplitPredictionError(z_start, final_z.col(0), z_goal);
+    p.expert_progress = split.progress;
+    p.expert_off_axis = split.off_axis;
     if (second) {
       double c2 = 0, cm = 0;
       second_costs(expert, final_z.col(0), &c2, &cm);
@@ -364,6 +394,15 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     r.second_opinion = opinion;
   }
   r.plan_reached_cost_ratio_median = Median(reached_ratios);
+  {
+    std::vector<double> progress, off_share;
+    for (const ProbePair& p : r.pairs) {
+      progress.push_back(p.expert_progress);
+      off_share.push_back(OffAxisShare(p));
+    }
+    r.expert_progress_median = Median(progress);
+    r.expert_off_axis_share_median = Median(off_share);
+  }
   r.plan_farther_than_start = farther / n;
   r.expert_success_rate = expert_ok / n;
   r.plan_success_rate = plan_ok / n;

@@ -10,7 +10,9 @@
 //     test" (1 = every success frame costs less than every other frame);
 //   * the predictor: the cost of the expert's own 25 actions rolled through f
 //     (its open-loop prediction error, since the goal is where they lead), as a
-//     ratio of the start's cost ||z_0 - z_g||^2;
+//     ratio of the start's cost ||z_0 - z_g||^2, and that error split along the
+//     start-to-goal displacement (SplitPredictionError: does the model predict too
+//     little motion, or motion in the wrong direction?);
 //   * the search: one plan call of the planner (by default CEM, K = 300, the
 //     LeWM setting), its best model cost against the expert's, and the plan's
 //     25 actions executed open loop in the simulator (success, Distance), and the
@@ -31,6 +33,7 @@
 
 #include <vector>
 
+#include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
 #include "common/dataset/episode_dataset.h"
@@ -78,6 +81,10 @@ struct ProbePair {
   double spearman = 0;       // embedding vs true distance over the frames start..goal (0 if undefined)
   double cost_start = 0;     // ||h(start) - z_g||^2
   double cost_expert = 0;    // ||f(expert actions) - z_g||^2
+  // cost_expert split along the true displacement u = z_g - z_0 (SplitPredictionError): expert_progress, the share
+  // of u the predicted displacement covers (1: all of it; below 1, the model predicts too little motion), and
+  // expert_off_axis, the squared part of the error orthogonal to u; cost_expert = (1 - progress)^2 cost_start + off_axis.
+  double expert_progress = 0, expert_off_axis = 0;
   double cost_plan = 0;      // the model cost of the returned plan (its predicted final embedding)
   double cost_plan_reached = 0;  // ||h(frame the plan really reaches) - z_g||^2
   bool expert_success = false, plan_success = false;  // open loop, 25 steps, success latched
@@ -103,6 +110,8 @@ struct ProbeBin {
   double plan_cost_ratio_median = 0;        // cost_plan / cost_start: what the model promised
   double expert_cost_ratio_median = 0;      // cost_expert / cost_start
   double plan_reached_cost_ratio_median = 0;  // cost_plan_reached / cost_start: what the plan got
+  double expert_progress_median = 0;          // median expert_progress
+  double expert_off_axis_share_median = 0;    // median expert_off_axis / cost_expert (0 when cost_expert is 0)
   nlohmann::json ToJson() const;
 };
 
@@ -119,6 +128,16 @@ struct SecondOpinion {
   nlohmann::json ToJson() const;
 };
 
+// The prediction error split along the true displacement: with u = z_goal - z_start and v = z_pred - z_start,
+// progress = <v, u> / ||u||^2 and off_axis = ||v - progress u||^2, so that ||z_pred - z_goal||^2 =
+// (1 - progress)^2 ||u||^2 + off_axis. For ||u|| = 0 progress is 1 and off_axis = ||v||^2.
+struct PredictionErrorSplit {
+  double progress = 1, off_axis = 0;
+};
+PredictionErrorSplit SplitPredictionError(const Eigen::Ref<const Eigen::VectorXf>& z_start,
+                                          const Eigen::Ref<const Eigen::VectorXf>& z_pred,
+                                          const Eigen::Ref<const Eigen::VectorXf>& z_goal);
+
 // Summaries of the pairs in `bins` groups of (nearly) equal size by start_distance, nearest first.
 std::vector<ProbeBin> BinByStartDistance(const std::vector<ProbePair>& pairs, int bins);
 
@@ -134,6 +153,7 @@ struct ProbeResult {
   double search_missed = 0;            // fraction: plan dearer than the expert, plan fails, expert succeeds
   std::vector<ProbeBin> by_start_distance;  // terciles of start_distance (BinByStartDistance(pairs, 3))
   double plan_reached_cost_ratio_median = 0;  // median of cost_plan_reached / cost_start (cf. the expert's ratio)
+  double expert_progress_median = 0, expert_off_axis_share_median = 0;  // as ProbeBin's, over all pairs
   double plan_farther_than_start = 0;  // fraction of pairs where the plan ends farther from the goal than it started
   std::optional<PrecisionAgreement> bf16;  // with ProbeOptions::compare_bf16
   std::optional<SecondOpinion> second_opinion;  // with ProbeOptions::second_opinion

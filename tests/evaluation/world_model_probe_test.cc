@@ -41,6 +41,41 @@ TEST(BinByStartDistance, SplitsThePairsByStartDistanceAndSeparatesExploitedFromM
   EXPECT_DOUBLE_EQ(bins[2].plan_reached_cost_ratio_median, 1.2);
 }
 
+TEST(SplitPredictionError, SplitsTheErrorAlongAndAcrossTheTrueDisplacement) {
+  Eigen::VectorXf start(3), goal(3), pred(3);
+  start << 1, 1, 0;
+  goal << 5, 1, 0;   // u = (4, 0, 0)
+  pred << 3, 2, -1;  // v = (2, 1, -1): half of u, plus (0, 1, -1) across it
+  const PredictionErrorSplit s = SplitPredictionError(start, pred, goal);
+  EXPECT_DOUBLE_EQ(s.progress, 0.5);
+  EXPECT_DOUBLE_EQ(s.off_axis, 2.0);
+  // The identity the probe's fields rely on: ||pred - goal||^2 = (1 - progress)^2 ||u||^2 + off_axis.
+  EXPECT_DOUBLE_EQ((pred - goal).squaredNorm(), (1 - s.progress) * (1 - s.progress) * 16 + s.off_axis);
+  pred << 7, 1, 0;  // overshoot along u
+  EXPECT_DOUBLE_EQ(SplitPredictionError(start, pred, goal).progress, 1.5);
+  // No displacement: progress 1, the whole prediction error off axis.
+  const PredictionErrorSplit z = SplitPredictionError(start, pred, start);
+  EXPECT_DOUBLE_EQ(z.progress, 1);
+  EXPECT_DOUBLE_EQ(z.off_axis, 36);
+}
+
+TEST(BinByStartDistance, MediansOfTheExpertErrorSplit) {
+  std::vector<ProbePair> pairs;
+  for (int i = 0; i < 4; ++i) {
+    ProbePair p = Pair(i, true, true, 0.1, 0.5);
+    p.expert_progress = 0.5 + 0.1 * i;
+    p.expert_off_axis = 0.1 * i;  // shares 0, 0.2, 0.4, 0.6 of cost_expert
+    pairs.push_back(p);
+  }
+  pairs[0].cost_expert = 0;  // a zero error counts as share 0
+  const std::vector<ProbeBin> bins = BinByStartDistance(pairs, 2);
+  ASSERT_EQ(bins.size(), 2u);
+  EXPECT_DOUBLE_EQ(bins[0].expert_progress_median, 0.55);
+  EXPECT_DOUBLE_EQ(bins[1].expert_progress_median, 0.75);
+  EXPECT_DOUBLE_EQ(bins[0].expert_off_axis_share_median, 0.1);
+  EXPECT_DOUBLE_EQ(bins[1].expert_off_axis_share_median, 0.5);
+}
+
 TEST(BinByStartDistance, UnevenCountsAndEmptyInput) {
   EXPECT_TRUE(BinByStartDistance({}, 3).empty());
   const std::vector<ProbePair> two = {Pair(0.3, true, true, 0, 0), Pair(0.1, true, true, 0, 0)};
