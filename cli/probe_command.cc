@@ -1,4 +1,5 @@
 // prism probe: why a world model does or does not plan (see common/evaluation/world_model_probe.h).
+#include <algorithm>
 #include <iostream>
 
 #include "cli/commands.h"
@@ -10,7 +11,7 @@ namespace {
 
 struct ProbeArgs {
   std::string task, method = "cem", models, data, planner_json, protocol_json, task_options_json, second_opinion;
-  int k = 300, pairs = 50;
+  int k = 300, pairs = 50, readout_frames = 0;
   uint64_t seed = 0;
   bool json = false, quiet = false, compare_bf16 = false;
 };
@@ -33,6 +34,7 @@ int RunProbe(const ProbeArgs& a) {
   o.pairs = a.pairs;
   o.progress = !a.quiet;
   o.compare_bf16 = a.compare_bf16;
+  o.readout_frames = a.readout_frames;
   const std::string data_path = a.data.empty() ? "data/" + PairSetFile(a.task, o.protocol) : a.data;
   auto data = EpisodeDataset::Open(data_path);
   if (!data.ok()) return Fail(data.status().message(), 1);
@@ -106,6 +108,20 @@ int RunProbe(const ProbeArgs& a) {
                 a.second_opinion.c_str(), so.exploited_pairs, 100 * so.second_not_fooled, 100 * so.mean_not_fooled,
                 100 * so.second_plan_below_expert, 100 * so.mean_plan_below_expert);
   }
+  if (r->readout) {
+    const StateReadoutReport& ro = *r->readout;
+    std::printf("  state read-out linear, fitted on %d frames, measured on %d held-out frames; per column: held-out R^2,\n"
+                "                 median |error| of the goal frame's embedding (the floor), the expert rollout's prediction,\n"
+                "                 the plan's prediction against the state it reaches (angles in degrees)\n",
+                ro.fit_frames, ro.heldout_frames);
+    for (size_t c = 0; c < ro.columns.size(); ++c) {
+      const bool angle = std::find(ro.angle_columns.begin(), ro.angle_columns.end(), static_cast<int>(c)) !=
+                         ro.angle_columns.end();
+      const double unit = angle ? 180.0 / 3.14159265358979323846 : 1.0;
+      std::printf("    %-12s R^2 %6.3f   goal %9.3f   expert %9.3f   plan %9.3f\n", ro.columns[c].c_str(), ro.heldout.r2[c],
+                  unit * ro.goal_error_median[c], unit * ro.expert_error_median[c], unit * ro.plan_error_median[c]);
+    }
+  }
   std::printf("  %.1f s\n", r->seconds);
   return 0;
 }
@@ -133,6 +149,11 @@ void RegisterProbe(CLI::App& app) {
   cmd->add_option("--second-opinion", a->second_opinion,
                   "a second world-model file over the same encoder: how it, and the mean of the two models' final "
                   "embeddings, score the expert's actions and the plan (are the first model's exploits shared?)");
+  cmd->add_option("--readout-frames", a->readout_frames,
+                  "fit a linear read-out of the task's state from embeddings on N frames of --data and report, per "
+                  "state column, the errors of the goal frame, the expert rollout's and the plan's predictions in the "
+                  "task's units (0: off; 5000 is plenty)")
+      ->check(CLI::Range(0, 1000000));
   cmd->add_flag("--json", a->json, "print JSON with per-pair records");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
   cmd->callback([a] { SetExitCode(RunProbe(*a)); });

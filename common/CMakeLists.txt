@@ -85,6 +85,7 @@ add_library(prism_evaluation STATIC
   evaluation/protocol.cc
   evaluation/evaluation.cc
   evaluation/world_model_probe.cc
+  evaluation/state_readout.cc
   evaluation/planner_data.cc
 )
 target_link_libraries(prism_evaluation PUBLIC prism_policy prism_contract prism_dataset prism_tasks prism_stats)

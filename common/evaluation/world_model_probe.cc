@@ -25,7 +25,37 @@ bool ExecuteOpenLoop(Task& task, const Eigen::MatrixXf& actions, const TaskState
   return success;
 }
 
+// Per column, the median of the rows' values (rows of one width; empty when there are none or they are empty).
+std::vector<double> ColumnMedians(const std::vector<const std::vector<double>*>& rows) {
+  std::vector<double> out;
+  if (rows.empty() || rows[0]->empty()) return out;
+  for (size_t c = 0; c < rows[0]->size(); ++c) {
+    std::vector<double> col;
+    for (const auto* r : rows) col.push_back((*r)[c]);
+    out.push_back(Median(col));
+  }
+  return out;
+}
+
+// {name: value} over a task's state columns.
+nlohmann::json ByColumn(const std::vector<std::string>& names, const std::vector<double>& values) {
+  nlohmann::json j = nlohmann::json::object();
+  for (size_t c = 0; c < values.size(); ++c) j[c < names.size() ? names[c] : std::to_string(c)] = values[c];
+  return j;
+}
+
 }  // namespace
+
+nlohmann::json StateReadoutReport::ToJson() const {
+  return {{"columns", columns},
+          {"angle_columns", angle_columns},
+          {"fit_frames", fit_frames},
+          {"heldout_frames", heldout_frames},
+          {"heldout", heldout.ToJson(columns)},
+          {"goal_error_median", ByColumn(columns, goal_error_median)},
+          {"expert_error_median", ByColumn(columns, expert_error_median)},
+          {"plan_error_median", ByColumn(columns, plan_error_median)}};
+}
 
 nlohmann::json ProbePair::ToJson() const {
   nlohmann::json j = {{"start_row", start_row},           {"goal_row", goal_row},         {"spearman", spearman},
@@ -36,6 +66,11 @@ nlohmann::json ProbePair::ToJson() const {
           {"expert_action_abs_mean", expert_action_abs_mean}, {"plan_action_abs_mean", plan_action_abs_mean},
           {"expert_at_bound", expert_at_bound},   {"plan_at_bound", plan_at_bound},
           {"expert_progress", expert_progress},   {"expert_off_axis", expert_off_axis}};
+  if (!readout_goal_error.empty()) {
+    j["readout_goal_error"] = readout_goal_error;
+    j["readout_expert_error"] = readout_expert_error;
+    j["readout_plan_error"] = readout_plan_error;
+  }
   if (second_cost_expert) {
     j["second_cost_expert"] = *second_cost_expert;
     j["second_cost_plan"] = *second_cost_plan;
@@ -65,7 +100,7 @@ nlohmann::json PrecisionAgreement::ToJson() const {
 }
 
 nlohmann::json ProbeBin::ToJson() const {
-  return {{"start_distance_lo", start_distance_lo},
+  nlohmann::json j = {{"start_distance_lo", start_distance_lo},
           {"start_distance_hi", start_distance_hi},
           {"pairs", pairs},
           {"plan_success_rate", plan_success_rate},
@@ -77,6 +112,12 @@ nlohmann::json ProbeBin::ToJson() const {
           {"plan_reached_cost_ratio_median", plan_reached_cost_ratio_median},
           {"expert_progress_median", expert_progress_median},
           {"expert_off_axis_share_median", expert_off_axis_share_median}};
+  if (!readout_goal_error_median.empty()) {  // per column, in ObservationStateNames() order
+    j["readout_goal_error_median"] = readout_goal_error_median;
+    j["readout_expert_error_median"] = readout_expert_error_median;
+    j["readout_plan_error_median"] = readout_plan_error_median;
+  }
+  return j;
 }
 
 namespace {
@@ -122,8 +163,12 @@ std::vector<ProbeBin> BinByStartDistance(const std::vector<ProbePair>& pairs, in
     g.start_distance_hi = sorted[hi - 1]->start_distance;
     g.pairs = static_cast<int>(hi - lo);
     std::vector<double> plan_r, expert_r, reached_r, progress, off_share;
+    std::vector<const std::vector<double>*> goal_e, expert_e, plan_e;
     for (size_t i = lo; i < hi; ++i) {
       const ProbePair& p = *sorted[i];
+      goal_e.push_back(&p.readout_goal_error);
+      expert_e.push_back(&p.readout_expert_error);
+      plan_e.push_back(&p.readout_plan_error);
       progress.push_back(p.expert_progress);
       off_share.push_back(OffAxisShare(p));
       g.plan_success_rate += p.plan_success;
@@ -146,6 +191,9 @@ std::vector<ProbeBin> BinByStartDistance(const std::vector<ProbePair>& pairs, in
     g.plan_reached_cost_ratio_median = Median(reached_r);
     g.expert_progress_median = Median(progress);
     g.expert_off_axis_share_median = Median(off_share);
+    g.readout_goal_error_median = ColumnMedians(goal_e);
+    g.readout_expert_error_median = ColumnMedians(expert_e);
+    g.readout_plan_error_median = ColumnMedians(plan_e);
     out.push_back(g);
   }
   return out;
@@ -175,8 +223,65 @@ nlohmann::json ProbeResult::ToJson() const {
   j["by_start_distance"] = bins;
   if (bf16) j["bf16"] = bf16->ToJson();
   if (second_opinion) j["second_opinion"] = second_opinion->ToJson();
+  if (readout) j["readout"] = readout->ToJson();
   return j;
 }
+
+namespace {
+
+// The probe's state read-out (ProbeOptions::readout_frames): rows drawn from the data set by the seed, each
+// rendered from its simulator state and encoded as the probe's own frames are; rows of even-numbered episodes fit
+// it, rows of odd-numbered ones measure it. Fills *report's fit fields.
+template <typename EncodeState>
+StatusOr<StateReadout> FitProbeReadout(const ProbeOptions& o, const EpisodeDataset& data, Task& task,
+                                       EncodeState& encode_state, std::optional<StateReadoutReport>* report) {
+  const int64_t rows = data.frames();
+  if (rows < 1) return InvalidArgument("probe: the data set has no frames for the state read-out");
+  std::vector<float> u(static_cast<size_t>(o.readout_frames));
+  FillUniform(DeriveKey({o.seed, 0x5EAD0u}), u.data(), u.size());
+  const std::vector<int64_t>& offsets = data.ep_offset();
+  std::vector<Eigen::VectorXf> fit_z, held_z;
+  std::vector<Eigen::VectorXd> fit_s, held_s;
+  Eigen::VectorXf z;
+  ProgressBar bar("probe state read-out frames", o.readout_frames, o.progress);
+  for (int i = 0; i < o.readout_frames; ++i) {
+    const int64_t row = std::min<int64_t>(rows - 1, static_cast<int64_t>(u[static_cast<size_t>(i)] * rows));
+    const int64_t episode = std::upper_bound(offsets.begin(), offsets.end(), row) - offsets.begin() - 1;
+    PRISM_RETURN_IF_ERROR(encode_state(data.SimState(row), &z).WithContext("read-out row " + std::to_string(row)));
+    const std::vector<float> v = task.ObservationState();
+    const Eigen::VectorXd s = Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size())).cast<double>();
+    (episode % 2 == 0 ? fit_z : held_z).push_back(z);
+    (episode % 2 == 0 ? fit_s : held_s).push_back(s);
+    bar.Update(i + 1);
+  }
+  bar.Finish();
+  auto stack = [](const auto& cols, auto* out) {
+    if (cols.empty()) return;
+    out->resize(cols[0].size(), static_cast<Eigen::Index>(cols.size()));
+    for (size_t i = 0; i < cols.size(); ++i) out->col(static_cast<Eigen::Index>(i)) = cols[i];
+  };
+  if (fit_z.empty())
+    return InvalidArgument("probe: none of the " + std::to_string(o.readout_frames) +
+                           " read-out frames came from an even-numbered episode; draw more");
+  Eigen::MatrixXf fz, hz;
+  Eigen::MatrixXd fs, hs;
+  stack(fit_z, &fz);
+  stack(fit_s, &fs);
+  stack(held_z, &hz);
+  stack(held_s, &hs);
+  const std::vector<int> angles = task.ObservationAngleColumns();
+  PRISM_ASSIGN_OR_RETURN(StateReadout readout, StateReadout::Fit(fz, fs, angles));
+  StateReadoutReport rep;
+  rep.columns = task.ObservationStateNames();
+  rep.angle_columns = angles;
+  rep.fit_frames = static_cast<int>(fit_z.size());
+  rep.heldout_frames = static_cast<int>(held_z.size());
+  if (!held_z.empty()) rep.heldout = MeasureReadout(readout, hz, hs);
+  *report = rep;
+  return readout;
+}
+
+}  // namespace
 
 StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDataset& data, const ModelBundle& models) {
   PRISM_RETURN_IF_ERROR(o.planner.Validate());
@@ -256,6 +361,14 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   };
 
   ProbeResult r;
+  std::optional<StateReadout> readout;
+  auto observation = [&]() {
+    const std::vector<float> v = task->ObservationState();
+    return Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size())).cast<double>().eval();
+  };
+  if (o.readout_frames > 0) {
+    PRISM_ASSIGN_OR_RETURN(readout, FitProbeReadout(o, data, *task, encode_state, &r.readout));
+  }
   std::vector<double> pooled_score, ratios, reached_ratios;
   std::vector<bool> pooled_success;
   double spearman_sum = 0;
@@ -272,6 +385,12 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     task->Reset(DeriveKey({o.seed, static_cast<uint64_t>(i), 0x7E5E7}));
     const TaskState goal = data.SimState(sg.goal_row);
     PRISM_RETURN_IF_ERROR(encode_state(goal, &z_goal).WithContext("goal row " + std::to_string(sg.goal_row)));
+    const Eigen::VectorXd goal_obs = observation();
+    auto readout_error = [&](const Eigen::VectorXf& z_of, const Eigen::VectorXd& truth) {
+      const Eigen::VectorXd e = readout->ColumnErrors(z_of, truth);
+      return std::vector<double>(e.data(), e.data() + e.size());
+    };
+    if (readout) p.readout_goal_error = readout_error(z_goal, goal_obs);
 
     // Cost ranking along the expert's own frames start..goal.
     std::vector<double> emb, truth;
@@ -300,6 +419,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     scaler->Transform(normalised.data(), steps);
     wm.Rollout(history, normalised, &roll, &final_z);
     p.cost_expert = (final_z.col(0) - z_goal).squaredNorm();
+    if (readout) p.readout_expert_error = readout_error(final_z.col(0), goal_obs);
     const PredictionErrorSplit split = SplitPredictionError(z_start, final_z.col(0), z_goal);
     p.expert_progress = split.progress;
     p.expert_off_axis = split.off_axis;
@@ -335,6 +455,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     }
     wm.Rollout(history, plan, &roll, &final_z);  // the returned mean's cost (best_cost may be another candidate's)
     p.cost_plan = (final_z.col(0) - z_goal).squaredNorm();
+    const Eigen::VectorXf plan_final = final_z.col(0);
     Eigen::MatrixXf raw = Eigen::Map<const Eigen::MatrixXf>(plan.data(), a, steps);
     scaler->Inverse(raw.data(), steps);
     if (second) {
@@ -346,6 +467,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     PRISM_RETURN_IF_ERROR(task->SetState(data.SimState(sg.start_row)));
     p.start_distance = task->Distance(goal);
     p.plan_success = ExecuteOpenLoop(*task, raw, goal, &p.plan_distance);
+    if (readout) p.readout_plan_error = readout_error(plan_final, observation());
     action_stats(raw, &p.plan_action_abs_mean, &p.plan_at_bound);
     PRISM_RETURN_IF_ERROR(task->Render(c.image_size, &img));
     PRISM_RETURN_IF_ERROR(wm.Encode(img, &enc, &z));
@@ -402,6 +524,17 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     }
     r.expert_progress_median = Median(progress);
     r.expert_off_axis_share_median = Median(off_share);
+  }
+  if (r.readout) {
+    std::vector<const std::vector<double>*> goal_e, expert_e, plan_e;
+    for (const ProbePair& p : r.pairs) {
+      goal_e.push_back(&p.readout_goal_error);
+      expert_e.push_back(&p.readout_expert_error);
+      plan_e.push_back(&p.readout_plan_error);
+    }
+    r.readout->goal_error_median = ColumnMedians(goal_e);
+    r.readout->expert_error_median = ColumnMedians(expert_e);
+    r.readout->plan_error_median = ColumnMedians(plan_e);
   }
   r.plan_farther_than_start = farther / n;
   r.expert_success_rate = expert_ok / n;

@@ -25,6 +25,11 @@
 // model ranked the expert's solution better and the planner did not find one as
 // good. Both are also reported per tercile of the start's true distance to the
 // goal (by_start_distance), since near and far pairs fail for different reasons.
+// With a state read-out (ProbeOptions::readout_frames, state_readout.h), the same errors
+// in the task's own units: a linear map from embeddings to the task's state, fitted on
+// frames of the data set, decodes the goal frame's embedding (the read-out's floor), the
+// expert rollout's predicted final embedding (against the goal's state) and the plan's
+// (against the state the plan really reaches), column by column.
 // One plan call per pair (the evaluation makes two).
 #pragma once
 
@@ -39,6 +44,7 @@
 #include "common/dataset/episode_dataset.h"
 #include "common/evaluation/evaluation.h"
 #include "common/evaluation/protocol.h"
+#include "common/evaluation/state_readout.h"
 #include "common/planning/method.h"
 #include "common/planning/planner_config.h"
 
@@ -62,6 +68,10 @@ struct ProbeOptions {
   // the two models' predicted final embeddings: would a second model, or the two averaged, have been fooled by
   // the plans that exploit the first (ProbeResult::second_opinion)? Null: not run.
   std::shared_ptr<const WorldModel> second_opinion;
+  // Fit a state read-out on this many frames of the data set (rows drawn from `seed`, rendered from their
+  // simulator states like the probe's own frames; even-numbered episodes fit it, odd-numbered ones measure it)
+  // and report every pair's errors through it (ProbeResult::readout). 0: not run.
+  int readout_frames = 0;
 };
 
 // How bf16 rollouts rank the plan call's candidates against the planner's own precision, over every
@@ -97,6 +107,10 @@ struct ProbePair {
   // With ProbeOptions::second_opinion: the second model's costs of the expert's actions and of the plan, and those
   // of the mean of the two models' final embeddings.
   std::optional<double> second_cost_expert, second_cost_plan, mean_cost_expert, mean_cost_plan;
+  // With ProbeOptions::readout_frames, per state column (StateReadout::ColumnErrors): the read-out of the goal
+  // frame's embedding against the goal state (the floor), of the expert rollout's predicted final embedding against
+  // the goal state, and of the plan's predicted final embedding against the state the plan really reaches.
+  std::vector<double> readout_goal_error, readout_expert_error, readout_plan_error;
   nlohmann::json ToJson() const;
 };
 
@@ -112,6 +126,8 @@ struct ProbeBin {
   double plan_reached_cost_ratio_median = 0;  // cost_plan_reached / cost_start: what the plan got
   double expert_progress_median = 0;          // median expert_progress
   double expert_off_axis_share_median = 0;    // median expert_off_axis / cost_expert (0 when cost_expert is 0)
+  // With the state read-out: per column, the medians of the pairs' readout_*_error (empty otherwise).
+  std::vector<double> readout_goal_error_median, readout_expert_error_median, readout_plan_error_median;
   nlohmann::json ToJson() const;
 };
 
@@ -141,6 +157,17 @@ PredictionErrorSplit SplitPredictionError(const Eigen::Ref<const Eigen::VectorXf
 // Summaries of the pairs in `bins` groups of (nearly) equal size by start_distance, nearest first.
 std::vector<ProbeBin> BinByStartDistance(const std::vector<ProbePair>& pairs, int bins);
 
+// The state read-out's fit and its view of all pairs (ProbeOptions::readout_frames).
+struct StateReadoutReport {
+  std::vector<std::string> columns;  // Task::ObservationStateNames()
+  std::vector<int> angle_columns;    // compared modulo 2 pi, in radians
+  int fit_frames = 0, heldout_frames = 0;
+  ReadoutQuality heldout;            // on the held-out frames (odd-numbered episodes)
+  // Per column, the medians over all pairs of ProbePair's readout_*_error.
+  std::vector<double> goal_error_median, expert_error_median, plan_error_median;
+  nlohmann::json ToJson() const;
+};
+
 struct ProbeResult {
   std::vector<ProbePair> pairs;
   double spearman_mean = 0;            // mean over pairs with a defined correlation
@@ -157,6 +184,7 @@ struct ProbeResult {
   double plan_farther_than_start = 0;  // fraction of pairs where the plan ends farther from the goal than it started
   std::optional<PrecisionAgreement> bf16;  // with ProbeOptions::compare_bf16
   std::optional<SecondOpinion> second_opinion;  // with ProbeOptions::second_opinion
+  std::optional<StateReadoutReport> readout;    // with ProbeOptions::readout_frames
   double seconds = 0;
   nlohmann::json ToJson() const;
 };

@@ -78,6 +78,11 @@ class Task {
   // Where the manipulated object's position sits in ObservationState() (PushT: block x, y in
   // pixels; Cube: cube x, y, z in metres), for dataset statistics such as the mean displacement.
   virtual std::vector<int> ObjectPositionColumns() const = 0;
+  // One name per ObservationState() value (PushT: agent_x, ..., agent_vy), for reports that speak of a
+  // column (prism probe's state read-out), and the columns that hold angles in radians (PushT: block_angle;
+  // Cube: ee_yaw), which such reports compare modulo 2 pi.
+  virtual std::vector<std::string> ObservationStateNames() const = 0;
+  virtual std::vector<int> ObservationAngleColumns() const = 0;
 
   // An independent instance with the same configuration (for another thread).
   virtual std::unique_ptr<Task> Clone() const = 0;

@@ -56,6 +56,33 @@ exploited = sum(x["expert_success"] and not x["plan_success"] and x["cost_plan"]
 assert s["exploited_pairs"] == exploited and s["second_not_fooled"] == 0, s
 assert abs(s["second_plan_below_expert"] - p["plan_below_expert"]) < 1e-9, (s, p["plan_below_expert"])
 '
+# --readout-frames: a state read-out fitted on frames of the set, every pair's errors in the task's units.
+$prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 6 --K 16 \
+  --planner '{"iterations": 2}' --readout-frames 400 --quiet --json |
+  python3 -c '
+import json, math, sys
+p = json.load(sys.stdin)
+r = p["readout"]
+cols = ["agent_x", "agent_y", "block_x", "block_y", "block_angle", "agent_vx", "agent_vy"]
+assert r["columns"] == cols and r["angle_columns"] == [4], r
+assert r["fit_frames"] + r["heldout_frames"] == 400 and min(r["fit_frames"], r["heldout_frames"]) > 100, r
+# The shipped encoder sees where the block and the agent are: held-out R^2 well above chance on the pose columns.
+for c in cols[:5]:
+    assert 0.5 < r["heldout"][c]["r2"] <= 1 and r["heldout"][c]["mean_abs_error"] >= 0, (c, r["heldout"][c])
+assert r["heldout"]["block_angle"]["mean_abs_error"] <= math.pi
+for x in p["pairs"]:
+    for k in ("readout_goal_error", "readout_expert_error", "readout_plan_error"):
+        assert len(x[k]) == 7 and all(v >= 0 for v in x[k]) and x[k][4] <= math.pi, (k, x[k])
+med = lambda v: sorted(v)[len(v) // 2] if len(v) % 2 else sum(sorted(v)[len(v) // 2 - 1:len(v) // 2 + 1]) / 2
+for c, name in enumerate(cols):
+    assert abs(r["goal_error_median"][name] - med([x["readout_goal_error"][c] for x in p["pairs"]])) < 1e-9, name
+assert all(len(b["readout_expert_error_median"]) == 7 for b in p["by_start_distance"])
+'
+if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 1 --K 8 \
+    --readout-frames 20 2>&1); then
+  echo "a read-out on 20 frames accepted"; exit 1
+fi
+grep -q "state read-out: needs more than" <<< "$err" || { echo "unhelpful error: $err"; exit 1; }
 # A second opinion over another encoder is refused by name.
 if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 1 --K 8 \
     --second-opinion "$root/models/pusht-v1/wm.safetensors" 2>&1); then

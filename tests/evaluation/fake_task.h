@@ -43,6 +43,8 @@ class PointTask final : public Task {
   double Distance(const TaskState& g) const override { return std::hypot(x_ - g[0], y_ - g[1]); }
   std::vector<float> ObservationState() const override { return {float(x_), float(y_)}; }
   std::vector<int> ObjectPositionColumns() const override { return {0, 1}; }
+  std::vector<std::string> ObservationStateNames() const override { return {"x", "y"}; }
+  std::vector<int> ObservationAngleColumns() const override { return {}; }
   std::unique_ptr<Task> Clone() const override { return std::make_unique<PointTask>(*this); }
   void SettleAfterSetState() override { ++settles; }
   int settles = 0;  // SettleAfterSetState calls (the protocol's set_state_substep)

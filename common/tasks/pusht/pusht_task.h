@@ -81,6 +81,10 @@ class PushTTask final : public Task {
   double Distance(const TaskState& goal) const override;
   std::vector<float> ObservationState() const override;
   std::vector<int> ObjectPositionColumns() const override { return {pusht::kBlockX, pusht::kBlockY}; }
+  std::vector<std::string> ObservationStateNames() const override {
+    return {"agent_x", "agent_y", "block_x", "block_y", "block_angle", "agent_vx", "agent_vy"};
+  }
+  std::vector<int> ObservationAngleColumns() const override { return {pusht::kBlockAngle}; }
   std::unique_ptr<Task> Clone() const override;
 
   // Render() plus the goal pose's T outline in green (debugging and docs only;
