@@ -54,7 +54,8 @@ nlohmann::json StateReadoutReport::ToJson() const {
           {"heldout", heldout.ToJson(columns)},
           {"goal_error_median", ByColumn(columns, goal_error_median)},
           {"expert_error_median", ByColumn(columns, expert_error_median)},
-          {"plan_error_median", ByColumn(columns, plan_error_median)}};
+          {"plan_error_median", ByColumn(columns, plan_error_median)},
+          {"expert_block_error_median", expert_block_error_median}};  // [block][column], columns in `columns` order
 }
 
 nlohmann::json ProbePair::ToJson() const {
@@ -65,11 +66,13 @@ nlohmann::json ProbePair::ToJson() const {
           {"cost_plan_reached", cost_plan_reached},
           {"expert_action_abs_mean", expert_action_abs_mean}, {"plan_action_abs_mean", plan_action_abs_mean},
           {"expert_at_bound", expert_at_bound},   {"plan_at_bound", plan_at_bound},
-          {"expert_progress", expert_progress},   {"expert_off_axis", expert_off_axis}};
+          {"expert_progress", expert_progress},   {"expert_off_axis", expert_off_axis},
+          {"expert_block_error", expert_block_error}};
   if (!readout_goal_error.empty()) {
     j["readout_goal_error"] = readout_goal_error;
     j["readout_expert_error"] = readout_expert_error;
     j["readout_plan_error"] = readout_plan_error;
+    j["readout_expert_block_error"] = readout_expert_block_error;
   }
   if (second_cost_expert) {
     j["second_cost_expert"] = *second_cost_expert;
@@ -216,6 +219,7 @@ nlohmann::json ProbeResult::ToJson() const {
           {"plan_farther_than_start", plan_farther_than_start},
           {"expert_progress_median", expert_progress_median},
           {"expert_off_axis_share_median", expert_off_axis_share_median},
+          {"expert_block_error_ratio_median", expert_block_error_ratio_median},
           {"seconds", seconds},
           {"pairs", p}};
   nlohmann::json bins = nlohmann::json::array();
@@ -392,11 +396,13 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     };
     if (readout) p.readout_goal_error = readout_error(z_goal, goal_obs);
 
-    // Cost ranking along the expert's own frames start..goal.
+    // Cost ranking along the expert's own frames start..goal (the block boundaries' embeddings kept).
     std::vector<double> emb, truth;
+    std::vector<Eigen::VectorXf> block_z;
     for (int64_t row = sg.start_row; row <= sg.goal_row; ++row) {
       PRISM_RETURN_IF_ERROR(encode_state(data.SimState(row), &z).WithContext("row " + std::to_string(row)));
       const double cost = (z - z_goal).squaredNorm();
+      if (row > sg.start_row && (row - sg.start_row) % c.action_block == 0) block_z.push_back(z);
       if (row == sg.start_row) {
         p.cost_start = cost;
         z_start = z;
@@ -420,6 +426,15 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     wm.Rollout(history, normalised, &roll, &final_z);
     p.cost_expert = (final_z.col(0) - z_goal).squaredNorm();
     if (readout) p.readout_expert_error = readout_error(final_z.col(0), goal_obs);
+    for (size_t b = 0; b < block_z.size(); ++b) {
+      const auto pred = roll.trajectory.block((hist + static_cast<Eigen::Index>(b)) * d, 0, d, 1);
+      p.expert_block_error.push_back((pred - block_z[b]).squaredNorm());
+      if (readout) {
+        const int64_t row = sg.start_row + static_cast<int64_t>(b + 1) * c.action_block;
+        p.readout_expert_block_error.push_back(
+            readout_error(pred, data.states().row(row).transpose().cast<double>()));
+      }
+    }
     const PredictionErrorSplit split = SplitPredictionError(z_start, final_z.col(0), z_goal);
     p.expert_progress = split.progress;
     p.expert_off_axis = split.off_axis;
@@ -535,6 +550,17 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     r.readout->goal_error_median = ColumnMedians(goal_e);
     r.readout->expert_error_median = ColumnMedians(expert_e);
     r.readout->plan_error_median = ColumnMedians(plan_e);
+    for (int b = 0; b < o.planner.horizon; ++b) {
+      std::vector<const std::vector<double>*> rows;
+      for (const ProbePair& p : r.pairs) rows.push_back(&p.readout_expert_block_error[static_cast<size_t>(b)]);
+      r.readout->expert_block_error_median.push_back(ColumnMedians(rows));
+    }
+  }
+  for (int b = 0; b < o.planner.horizon; ++b) {
+    std::vector<double> ratio;
+    for (const ProbePair& p : r.pairs)
+      if (p.cost_start > 0) ratio.push_back(p.expert_block_error[static_cast<size_t>(b)] / p.cost_start);
+    r.expert_block_error_ratio_median.push_back(Median(ratio));
   }
   r.plan_farther_than_start = farther / n;
   r.expert_success_rate = expert_ok / n;

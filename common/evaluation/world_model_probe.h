@@ -95,6 +95,9 @@ struct ProbePair {
   // of u the predicted displacement covers (1: all of it; below 1, the model predicts too little motion), and
   // expert_off_axis, the squared part of the error orthogonal to u; cost_expert = (1 - progress)^2 cost_start + off_axis.
   double expert_progress = 0, expert_off_axis = 0;
+  // The expert rollout block by block: ||f_b(expert actions) - h(frame start + b B)||^2 for b = 1..H (B env steps per
+  // block): does its error arise in the first block or build up over the horizon?
+  std::vector<double> expert_block_error;
   double cost_plan = 0;      // the model cost of the returned plan (its predicted final embedding)
   double cost_plan_reached = 0;  // ||h(frame the plan really reaches) - z_g||^2
   bool expert_success = false, plan_success = false;  // open loop, 25 steps, success latched
@@ -111,6 +114,8 @@ struct ProbePair {
   // frame's embedding against the goal state (the floor), of the expert rollout's predicted final embedding against
   // the goal state, and of the plan's predicted final embedding against the state the plan really reaches.
   std::vector<double> readout_goal_error, readout_expert_error, readout_plan_error;
+  // Per block b = 1..H, the read-out of the expert rollout's prediction against the state of frame start + b B.
+  std::vector<std::vector<double>> readout_expert_block_error;
   nlohmann::json ToJson() const;
 };
 
@@ -165,6 +170,8 @@ struct StateReadoutReport {
   ReadoutQuality heldout;            // on the held-out frames (odd-numbered episodes)
   // Per column, the medians over all pairs of ProbePair's readout_*_error.
   std::vector<double> goal_error_median, expert_error_median, plan_error_median;
+  // [b][column]: the medians over all pairs of readout_expert_block_error (blocks 1..H).
+  std::vector<std::vector<double>> expert_block_error_median;
   nlohmann::json ToJson() const;
 };
 
@@ -181,6 +188,9 @@ struct ProbeResult {
   std::vector<ProbeBin> by_start_distance;  // terciles of start_distance (BinByStartDistance(pairs, 3))
   double plan_reached_cost_ratio_median = 0;  // median of cost_plan_reached / cost_start (cf. the expert's ratio)
   double expert_progress_median = 0, expert_off_axis_share_median = 0;  // as ProbeBin's, over all pairs
+  // Per block b = 1..H, the median over pairs of expert_block_error / cost_start (the last is expert_cost_ratio_median
+  // but for the goal frame's own embedding: the same frame, so the same value).
+  std::vector<double> expert_block_error_ratio_median;
   double plan_farther_than_start = 0;  // fraction of pairs where the plan ends farther from the goal than it started
   std::optional<PrecisionAgreement> bf16;  // with ProbeOptions::compare_bf16
   std::optional<SecondOpinion> second_opinion;  // with ProbeOptions::second_opinion

@@ -56,7 +56,9 @@ struct WorldModelConfig {
 struct RolloutWorkspace {
   // Per (step, candidate) column, step-major: column s*K + k is step s of candidate k.
   Eigen::MatrixXf action_blocks, action_hidden, action_embed, action_proj;
-  Eigen::MatrixXf trajectory;  // ((history + H) * D) x K: slot j = rows [j*D, (j+1)*D)
+  // ((history + H) * D) x K: slot j = rows [j*D, (j+1)*D). After Rollout, slot history + s holds every candidate's
+  // predicted embedding after block s + 1 (s = 0..H-1; the last is final_z), which a caller may read.
+  Eigen::MatrixXf trajectory;
   Eigen::MatrixXf h1;          // predictor activations (hidden x K); layer 0 runs in action_proj's slice
   Eigen::VectorXf first_bias;  // hidden: the first layer's bias plus the step's history term (shared by all candidates)
   GemmScratch gemm;            // bf16 rollouts: activations rounded for the GEMMs

@@ -39,6 +39,12 @@ bins = p["by_start_distance"]
 assert [b["pairs"] for b in bins] == [2, 2, 2], bins
 assert all(a["start_distance_hi"] <= b["start_distance_lo"] for a, b in zip(bins, bins[1:])), bins
 assert abs(sum(b["plan_success_rate"] * b["pairs"] for b in bins) / 6 - p["plan_success_rate"]) < 1e-9
+# The expert rollout block by block: one error per block, the last the final prediction against the goal frame.
+for x in p["pairs"]:
+    e = x["expert_block_error"]
+    assert len(e) == 5 and all(v >= 0 for v in e), e
+    assert abs(e[-1] - x["cost_expert"]) <= 1e-5 * max(1.0, x["cost_expert"]), (e, x["cost_expert"])
+assert len(p["expert_block_error_ratio_median"]) == 5
 '
 # --second-opinion with the same file: the second model's costs are the first's (to the rounding of the plan's trip
 # through the action scaler and back), so it is fooled wherever the first is.
@@ -77,6 +83,11 @@ med = lambda v: sorted(v)[len(v) // 2] if len(v) % 2 else sum(sorted(v)[len(v) /
 for c, name in enumerate(cols):
     assert abs(r["goal_error_median"][name] - med([x["readout_goal_error"][c] for x in p["pairs"]])) < 1e-9, name
 assert all(len(b["readout_expert_error_median"]) == 7 for b in p["by_start_distance"])
+# Block by block: five blocks of seven columns; the last block is the final prediction against the goal frame.
+assert len(r["expert_block_error_median"]) == 5 and all(len(b) == 7 for b in r["expert_block_error_median"]), r
+for x in p["pairs"]:
+    assert len(x["readout_expert_block_error"]) == 5, x
+    assert all(abs(a - b) < 1e-3 for a, b in zip(x["readout_expert_block_error"][-1], x["readout_expert_error"])), x
 '
 if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 1 --K 8 \
     --readout-frames 20 2>&1); then
