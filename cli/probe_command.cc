@@ -13,7 +13,7 @@ struct ProbeArgs {
   std::string task, method = "cem", models, data, planner_json, protocol_json, task_options_json, second_opinion;
   int k = 300, pairs = 50, readout_frames = 0;
   uint64_t seed = 0;
-  bool json = false, quiet = false, compare_bf16 = false;
+  bool json = false, quiet = false, compare_bf16 = false, real_history = false;
 };
 
 int Fail(const std::string& msg, int code = 2) {
@@ -35,6 +35,7 @@ int RunProbe(const ProbeArgs& a) {
   o.progress = !a.quiet;
   o.compare_bf16 = a.compare_bf16;
   o.readout_frames = a.readout_frames;
+  o.real_history = a.real_history;
   const std::string data_path = a.data.empty() ? "data/" + PairSetFile(a.task, o.protocol) : a.data;
   auto data = EpisodeDataset::Open(data_path);
   if (!data.ok()) return Fail(data.status().message(), 1);
@@ -66,6 +67,7 @@ int RunProbe(const ProbeArgs& a) {
   j["data"] = data_path;
   j["planner"] = o.planner.ToJson();
   j["protocol"] = o.protocol.ToJson();
+  j["real_history"] = o.real_history;
   if (!a.second_opinion.empty()) j["second_opinion_model"] = a.second_opinion;
   if (a.json) {
     std::cout << j.dump(2) << "\n";
@@ -154,6 +156,9 @@ void RegisterProbe(CLI::App& app) {
                   "state column, the errors of the goal frame, the expert rollout's and the plan's predictions in the "
                   "task's units (0: off; 5000 is plenty)")
       ->check(CLI::Range(0, 1000000));
+  cmd->add_flag("--real-history", a->real_history,
+                "give the predictor the start's real history (the frames before it in its episode, as a later plan "
+                "call sees them) instead of the start frame padded, as an episode's first plan call sees it");
   cmd->add_flag("--json", a->json, "print JSON with per-pair records");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
   cmd->callback([a] { SetExitCode(RunProbe(*a)); });

@@ -67,7 +67,8 @@ nlohmann::json ProbePair::ToJson() const {
           {"expert_action_abs_mean", expert_action_abs_mean}, {"plan_action_abs_mean", plan_action_abs_mean},
           {"expert_at_bound", expert_at_bound},   {"plan_at_bound", plan_at_bound},
           {"expert_progress", expert_progress},   {"expert_off_axis", expert_off_axis},
-          {"expert_block_error", expert_block_error}};
+          {"expert_block_error", expert_block_error},
+          {"history_frames", history_frames}};
   if (!readout_goal_error.empty()) {
     j["readout_goal_error"] = readout_goal_error;
     j["readout_expert_error"] = readout_expert_error;
@@ -412,6 +413,19 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
       truth.push_back(task->Distance(goal));
       pooled_score.push_back(-cost);  // a lower cost should mean success
       pooled_success.push_back(task->IsSuccess(goal));
+    }
+    if (o.real_history) {  // slot h (oldest first) holds the frame (hist - 1 - h) blocks before the start
+      const auto& off = data.ep_offset();
+      const int64_t first = off[static_cast<size_t>(std::upper_bound(off.begin(), off.end(), sg.start_row) - off.begin() - 1)];
+      Eigen::VectorXf oldest = z_start;
+      for (int back = 1; back < hist; ++back) {
+        const int64_t row = sg.start_row - static_cast<int64_t>(back) * c.action_block;
+        if (row >= first) {
+          PRISM_RETURN_IF_ERROR(encode_state(data.SimState(row), &oldest).WithContext("history row " + std::to_string(row)));
+          ++p.history_frames;
+        }
+        history.segment(static_cast<Eigen::Index>(hist - 1 - back) * d, d) = oldest;
+      }
     }
     if (auto rho = SpearmanCorrelation(emb, truth)) {
       p.spearman = *rho;

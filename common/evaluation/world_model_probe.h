@@ -72,6 +72,11 @@ struct ProbeOptions {
   // simulator states like the probe's own frames; even-numbered episodes fit it, odd-numbered ones measure it)
   // and report every pair's errors through it (ProbeResult::readout). 0: not run.
   int readout_frames = 0;
+  // Give the predictor the start's real history (the frames B, 2B, ... env steps before it in its episode, as a
+  // later plan call of an episode sees them; padded with the oldest of them where the episode is shorter) instead of
+  // the start frame in every slot, as an episode's first plan call sees it (the default). The plan call and both
+  // rollouts use it: how much of the error is what one frame cannot show (the agent's velocity, say)?
+  bool real_history = false;
 };
 
 // How bf16 rollouts rank the plan call's candidates against the planner's own precision, over every
@@ -98,6 +103,7 @@ struct ProbePair {
   // The expert rollout block by block: ||f_b(expert actions) - h(frame start + b B)||^2 for b = 1..H (B env steps per
   // block): does its error arise in the first block or build up over the horizon?
   std::vector<double> expert_block_error;
+  int history_frames = 1;    // distinct real frames in the predictor's history (1: the start frame, padded)
   double cost_plan = 0;      // the model cost of the returned plan (its predicted final embedding)
   double cost_plan_reached = 0;  // ||h(frame the plan really reaches) - z_g||^2
   bool expert_success = false, plan_success = false;  // open loop, 25 steps, success latched

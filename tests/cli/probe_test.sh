@@ -94,6 +94,26 @@ if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/ev
   echo "a read-out on 20 frames accepted"; exit 1
 fi
 grep -q "state read-out: needs more than" <<< "$err" || { echo "unhelpful error: $err"; exit 1; }
+# --real-history: pairs that start a block or more into their episode see real frames before the start; the default
+# pads every slot with the start frame.
+$prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 6 --K 16 \
+  --planner '{"iterations": 2}' --quiet --json > "$tmp/padded.json"
+$prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 6 --K 16 \
+  --planner '{"iterations": 2}' --real-history --quiet --json > "$tmp/real.json"
+python3 - "$tmp/padded.json" "$tmp/real.json" <<'PY'
+import json, sys
+padded, real = (json.load(open(f)) for f in sys.argv[1:3])
+assert padded["real_history"] is False and real["real_history"] is True
+assert all(x["history_frames"] == 1 for x in padded["pairs"]), [x["history_frames"] for x in padded["pairs"]]
+assert all(1 <= x["history_frames"] <= 3 for x in real["pairs"])
+moved = [(a, b) for a, b in zip(padded["pairs"], real["pairs"]) if b["history_frames"] > 1]
+assert moved, "no pair started a block into its episode"
+assert all(a["start_row"] == b["start_row"] and a["cost_start"] == b["cost_start"] for a, b in zip(padded["pairs"], real["pairs"]))
+assert any(a["cost_expert"] != b["cost_expert"] for a, b in moved), "the real history changed no prediction"
+for a, b in zip(padded["pairs"], real["pairs"]):
+    if b["history_frames"] == 1:
+        assert a["cost_expert"] == b["cost_expert"], (a, b)
+PY
 # A second opinion over another encoder is refused by name.
 if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 1 --K 8 \
     --second-opinion "$root/models/pusht-v1/wm.safetensors" 2>&1); then
