@@ -1,5 +1,7 @@
 #include "common/dataset/episode_dataset.h"
 
+#include <algorithm>
+
 #include <hdf5.h>
 
 #include <cmath>
@@ -317,6 +319,10 @@ EpisodeDataset::~EpisodeDataset() {
 TaskState EpisodeDataset::SimState(int64_t row) const {
   const auto r = sim_states_.row(row);
   return TaskState(r.data(), r.data() + r.size());
+}
+
+int64_t EpisodeDataset::EpisodeOfRow(int64_t row) const {
+  return std::upper_bound(ep_offset_.begin(), ep_offset_.end(), row) - ep_offset_.begin() - 1;
 }
 
 Status EpisodeDataset::ReadPixels(int64_t row, int64_t count, uint8_t* out) const {

@@ -93,6 +93,8 @@ class EpisodeDataset {
   const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& actions() const { return actions_; }
   const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& states() const { return states_; }
   TaskState SimState(int64_t row) const;
+  // The episode holding `row` (0 <= row < frames()); its first row is ep_offset()[EpisodeOfRow(row)].
+  int64_t EpisodeOfRow(int64_t row) const;
   // Pixels of rows [row, row + count) into out (count * P * P * 3 bytes).
   Status ReadPixels(int64_t row, int64_t count, uint8_t* out) const;
   Status ReadImage(int64_t row, Image* out) const;

@@ -244,14 +244,13 @@ StatusOr<StateReadout> FitProbeReadout(const ProbeOptions& o, const EpisodeDatas
   if (rows < 1) return InvalidArgument("probe: the data set has no frames for the state read-out");
   std::vector<float> u(static_cast<size_t>(o.readout_frames));
   FillUniform(DeriveKey({o.seed, 0x5EAD0u}), u.data(), u.size());
-  const std::vector<int64_t>& offsets = data.ep_offset();
   std::vector<Eigen::VectorXf> fit_z, held_z;
   std::vector<Eigen::VectorXd> fit_s, held_s;
   Eigen::VectorXf z;
   ProgressBar bar("probe state read-out frames", o.readout_frames, o.progress);
   for (int i = 0; i < o.readout_frames; ++i) {
     const int64_t row = std::min<int64_t>(rows - 1, static_cast<int64_t>(u[static_cast<size_t>(i)] * rows));
-    const int64_t episode = std::upper_bound(offsets.begin(), offsets.end(), row) - offsets.begin() - 1;
+    const int64_t episode = data.EpisodeOfRow(row);
     PRISM_RETURN_IF_ERROR(encode_state(data.SimState(row), &z).WithContext("read-out row " + std::to_string(row)));
     const std::vector<float> v = task.ObservationState();
     const Eigen::VectorXd s = Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size())).cast<double>();
@@ -415,8 +414,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
       pooled_success.push_back(task->IsSuccess(goal));
     }
     if (o.real_history) {  // slot h (oldest first) holds the frame (hist - 1 - h) blocks before the start
-      const auto& off = data.ep_offset();
-      const int64_t first = off[static_cast<size_t>(std::upper_bound(off.begin(), off.end(), sg.start_row) - off.begin() - 1)];
+      const int64_t first = data.ep_offset()[static_cast<size_t>(data.EpisodeOfRow(sg.start_row))];
       Eigen::VectorXf oldest = z_start;
       for (int back = 1; back < hist; ++back) {
         const int64_t row = sg.start_row - static_cast<int64_t>(back) * c.action_block;

@@ -83,6 +83,10 @@ TEST(Dataset, Hdf5RoundTrip) {
   EXPECT_EQ((*ds)->frames(), 2 * ep.frames);
   EXPECT_EQ((*ds)->ep_offset()[1], ep.frames);
   EXPECT_EQ((*ds)->ep_len()[0], ep.frames);
+  EXPECT_EQ((*ds)->EpisodeOfRow(0), 0);
+  EXPECT_EQ((*ds)->EpisodeOfRow(ep.frames - 1), 0);
+  EXPECT_EQ((*ds)->EpisodeOfRow(ep.frames), 1);
+  EXPECT_EQ((*ds)->EpisodeOfRow(2 * ep.frames - 1), 1);
   EXPECT_EQ((*ds)->image_size(), 10);
   EXPECT_EQ((*ds)->task(), "point");
   EXPECT_EQ((*ds)->attributes()["seed"], 7);
