@@ -7,7 +7,7 @@ For each file: per tercile of start distance (nearest first), the medians over p
 (agent x, y and block x, y together, the norm the success test compares with 20 px) and of the block-angle error
 (degrees, against 20), for the read-out of the goal frame's own embedding (the floor), of the expert rollout's
 prediction and of the plan's prediction (against the state the plan reaches), and the share of pairs whose decoded
-state would pass the success test; then the expert rollout block by block (blocks 1..H): the 4-D position error,
+state lies within the success test's tolerances of its truth (the goal's state; for the plan, the state it reaches); then the expert rollout block by block (blocks 1..H): the 4-D position error,
 the angle error and the embedding error over the start cost (expert_block_error / cost_start), medians over all pairs
 and over the far third. Standard library only."""
 import json
@@ -38,6 +38,8 @@ def summarise(path):
         sys.exit(f"{path}: not a PushT probe with a state read-out (--readout-frames)")
     pairs = sorted(p["pairs"], key=lambda x: x["start_distance"])
     n = len(pairs)
+    if n < 3:
+        sys.exit(f"{path}: {n} pairs; the terciles need at least 3")
     thirds = [pairs[n * i // 3:n * (i + 1) // 3] for i in range(3)]
     out = {"file": path, "models": p.get("models"), "pairs": n, "plan_success_rate": p["plan_success_rate"],
            "readout_heldout_r2": {c: r["heldout"][c]["r2"] for c in r["columns"][:5]}, "terciles": [], "blocks": []}

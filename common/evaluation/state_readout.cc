@@ -58,8 +58,7 @@ StatusOr<StateReadout> StateReadout::Fit(const Eigen::MatrixXf& embeddings, cons
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(a);
   if (ldlt.info() != Eigen::Success) return Internal("state read-out: the normal equations did not factor");
   r.w_ = ldlt.solve(x * y.transpose()).transpose();
-  if (!r.w_.allFinite())
-    return FailedPrecondition("state read-out: the fit is singular (constant embeddings?); use a ridge > 0");
+  if (!r.w_.allFinite()) return Internal("state read-out: the fit produced non-finite weights");
   return r;
 }
 

@@ -35,7 +35,7 @@ class StateReadout {
   static StatusOr<StateReadout> Fit(const Eigen::MatrixXf& embeddings, const Eigen::MatrixXd& states,
                                     const std::vector<int>& angle_columns, double ridge = 1e-3);
 
-  // The decoded state (S values; angles in (-pi, pi]).
+  // The decoded state (S values; angles in [-pi, pi]). The embedding must have embed_dim() values.
   Eigen::VectorXd Decode(const Eigen::Ref<const Eigen::VectorXf>& embedding) const;
   // |decoded - truth| per column, angle columns compared modulo 2 pi (in [0, pi]).
   Eigen::VectorXd ColumnErrors(const Eigen::Ref<const Eigen::VectorXf>& embedding,
@@ -57,6 +57,7 @@ struct ReadoutQuality {
   std::vector<double> mean_abs_error, r2;
   nlohmann::json ToJson(const std::vector<std::string>& names) const;
 };
+// `embeddings` D x N (D = readout.embed_dim()), `states` S x N (S = readout.state_dim()).
 ReadoutQuality MeasureReadout(const StateReadout& readout, const Eigen::MatrixXf& embeddings,
                               const Eigen::MatrixXd& states);
 

@@ -264,9 +264,10 @@ StatusOr<StateReadout> FitProbeReadout(const ProbeOptions& o, const EpisodeDatas
     out->resize(cols[0].size(), static_cast<Eigen::Index>(cols.size()));
     for (size_t i = 0; i < cols.size(); ++i) out->col(static_cast<Eigen::Index>(i)) = cols[i];
   };
-  if (fit_z.empty())
-    return InvalidArgument("probe: none of the " + std::to_string(o.readout_frames) +
-                           " read-out frames came from an even-numbered episode; draw more");
+  if (fit_z.empty() || held_z.empty())
+    return InvalidArgument("probe: none of the " + std::to_string(o.readout_frames) + " read-out frames came from an " +
+                           (fit_z.empty() ? "even" : "odd") + "-numbered episode (they fit and measure the read-out); "
+                           "draw more, or use a set with more episodes");
   Eigen::MatrixXf fz, hz;
   Eigen::MatrixXd fs, hs;
   stack(fit_z, &fz);
@@ -280,7 +281,7 @@ StatusOr<StateReadout> FitProbeReadout(const ProbeOptions& o, const EpisodeDatas
   rep.angle_columns = angles;
   rep.fit_frames = static_cast<int>(fit_z.size());
   rep.heldout_frames = static_cast<int>(held_z.size());
-  if (!held_z.empty()) rep.heldout = MeasureReadout(readout, hz, hs);
+  rep.heldout = MeasureReadout(readout, hz, hs);
   *report = rep;
   return readout;
 }
@@ -414,11 +415,13 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
       pooled_success.push_back(task->IsSuccess(goal));
     }
     if (o.real_history) {  // slot h (oldest first) holds the frame (hist - 1 - h) blocks before the start
-      const int64_t first = data.ep_offset()[static_cast<size_t>(data.EpisodeOfRow(sg.start_row))];
+      const int64_t first = data.ep_offset()[static_cast<size_t>(sg.episode)];
+      // The protocol's history (1: only z_t) caps the real frames, as LatentPolicy's observed_history does.
+      const int kept = o.protocol.history > 0 ? std::min(o.protocol.history, hist) : hist;
       Eigen::VectorXf oldest = z_start;
       for (int back = 1; back < hist; ++back) {
         const int64_t row = sg.start_row - static_cast<int64_t>(back) * c.action_block;
-        if (row >= first) {
+        if (back < kept && row >= first) {
           PRISM_RETURN_IF_ERROR(encode_state(data.SimState(row), &oldest).WithContext("history row " + std::to_string(row)));
           ++p.history_frames;
         }

@@ -73,7 +73,8 @@ struct ProbeOptions {
   // and report every pair's errors through it (ProbeResult::readout). 0: not run.
   int readout_frames = 0;
   // Give the predictor the start's real history (the frames B, 2B, ... env steps before it in its episode, as a
-  // later plan call of an episode sees them; padded with the oldest of them where the episode is shorter) instead of
+  // later plan call of an episode sees them; at most protocol.history frames when that is > 0; padded with the
+  // oldest of them where the episode is shorter or the protocol keeps fewer) instead of
   // the start frame in every slot, as an episode's first plan call sees it (the default). The plan call and both
   // rollouts use it: how much of the error is what one frame cannot show (the agent's velocity, say)?
   bool real_history = false;
@@ -120,7 +121,8 @@ struct ProbePair {
   // frame's embedding against the goal state (the floor), of the expert rollout's predicted final embedding against
   // the goal state, and of the plan's predicted final embedding against the state the plan really reaches.
   std::vector<double> readout_goal_error, readout_expert_error, readout_plan_error;
-  // Per block b = 1..H, the read-out of the expert rollout's prediction against the state of frame start + b B.
+  // Per block b = 1..H, the read-out of the expert rollout's prediction against the data set's stored state of frame
+  // start + b B (the ObservationState recorded at collection, which SetState of its simulator state reproduces).
   std::vector<std::vector<double>> readout_expert_block_error;
   nlohmann::json ToJson() const;
 };

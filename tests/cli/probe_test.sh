@@ -114,6 +114,16 @@ for a, b in zip(padded["pairs"], real["pairs"]):
     if b["history_frames"] == 1:
         assert a["cost_expert"] == b["cost_expert"], (a, b)
 PY
+# Under the protocol's history 1 (only z_t) the real history keeps only the start frame: the padded run's predictions.
+$prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 6 --K 16 \
+  --planner '{"iterations": 2}' --protocol '{"history": 1}' --real-history --quiet --json |
+  python3 -c '
+import json, sys
+p = json.load(sys.stdin)
+padded = json.load(open(sys.argv[1]))
+assert all(x["history_frames"] == 1 for x in p["pairs"]), [x["history_frames"] for x in p["pairs"]]
+assert [x["cost_expert"] for x in p["pairs"]] == [x["cost_expert"] for x in padded["pairs"]]
+' "$tmp/padded.json"
 # A second opinion over another encoder is refused by name.
 if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 1 --K 8 \
     --second-opinion "$root/models/pusht-v1/wm.safetensors" 2>&1); then
