@@ -171,6 +171,8 @@ void RegisterTrain(CLI::App& app) {
   tp->add_option("--predictor-hidden", q->o.predictor_hidden,
                  "predictor width; unlike the encoder file's, a fresh predictor of this width is trained (seeded by --seed)")
       ->check(CLI::Range(1, 4096));
+  tp->add_flag("--fresh-predictor", q->o.fresh_predictor,
+               "a fresh, seeded predictor even at the encoder file's width (a width screen's control); not with --init");
   tp->add_option("--data", q->o.data, "datasets (.h5), repeatable: the expert set, then planner sets")->required();
   tp->add_option("--out", q->o.out, "output wm.safetensors (curves .csv/.png and the .ckpt/ checkpoint go next to it)")->required();
   tp->add_option("--cache-dir", q->o.cache_dir, "latent caches (default: <out folder>/latents)");

@@ -154,9 +154,12 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
   const uint64_t split_seed = o.split_seed >= 0 ? static_cast<uint64_t>(o.split_seed) : stage1.value("train_seed", uint64_t{0});
   if (o.predictor_hidden < 0) return InvalidArgument("train-predictor: --predictor-hidden must be > 0");
   WorldModelConfig c = eigen_wm.config();
-  const bool widened = o.predictor_hidden > 0 && o.predictor_hidden != c.predictor_hidden;
+  if (o.fresh_predictor && !o.init.empty())
+    return InvalidArgument("train-predictor: --fresh-predictor and --init contradict each other (--init would replace "
+                           "the fresh predictor's weights)");
+  const bool widened = (o.predictor_hidden > 0 && o.predictor_hidden != c.predictor_hidden) || o.fresh_predictor;
   if (widened) {
-    c.predictor_hidden = o.predictor_hidden;
+    if (o.predictor_hidden > 0) c.predictor_hidden = o.predictor_hidden;
     torch::manual_seed(o.seed);  // the fresh predictor's initialisation (header)
   }
   TorchWorldModel wm(c);
@@ -270,9 +273,10 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
     PRISM_ASSIGN_OR_RETURN(nlohmann::json st, ckpt.ReadState());
     if (st.value("total_steps", -1L) != total_steps || st.value("batch", -1) != o.batch || st.value("seed", uint64_t{0}) != o.seed ||
         st.value("encoder_digest", std::string()) != enc_digest || st.value("data", nlohmann::json()) != nlohmann::json(o.data) ||
-        st.value("predictor_hidden", eigen_wm.config().predictor_hidden) != c.predictor_hidden)
+        st.value("predictor_hidden", eigen_wm.config().predictor_hidden) != c.predictor_hidden ||
+        st.value("fresh_predictor", widened) != widened)
       return FailedPrecondition("train-predictor: the checkpoint '" + ckpt.path() + "' was made with other options (windows, batch, seed, "
-                                "encoder, data or predictor width); rerun without --resume to start over");
+                                "encoder, data, predictor width or --fresh-predictor); rerun without --resume to start over");
     PRISM_RETURN_IF_ERROR(ckpt.Load(st, ckpt_items));
     step = st.at("step").get<long>();
     best = st.value("best", static_cast<double>(INFINITY));
@@ -290,7 +294,7 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
   auto save_checkpoint = [&]() -> Status {
     const nlohmann::json st = {{"step", step},          {"total_steps", total_steps}, {"batch", o.batch},
                          {"seed", o.seed},         {"encoder_digest", enc_digest}, {"data", o.data},
-                         {"predictor_hidden", c.predictor_hidden},
+                         {"predictor_hidden", c.predictor_hidden}, {"fresh_predictor", widened},
                          {"best", std::isfinite(best) ? nlohmann::json(best) : nlohmann::json(nullptr)},
                          {"best_step", best_step}, {"best_val", best_val},     {"evals", evals},
                          {"seconds", elapsed()}};

@@ -30,11 +30,13 @@
 // evaluation. The output file is the whole world model (frozen encoder + trained
 // predictor), loadable by the Eigen engine, with the provenance of both stages.
 //
-// A different predictor width (`predictor_hidden` > 0 and unlike the encoder file's): the
-// predictor starts from libtorch's default initialisation drawn from torch::manual_seed(seed)
-// (so the run stays a pure function of its options), the action encoder from the encoder file's
-// (its shape does not depend on the width); `init`, if given, must have the new width. The
-// output's config carries the new width.
+// A different predictor width (`predictor_hidden` > 0 and unlike the encoder file's), or
+// `fresh_predictor` at any width: the predictor starts from libtorch's default initialisation
+// drawn from torch::manual_seed(seed) (so the run stays a pure function of its options), the
+// action encoder from the encoder file's (its shape does not depend on the width); `init`, if
+// given, must have the new width (and is refused with fresh_predictor, which it would undo). The
+// output's config carries the new width. fresh_predictor lets two widths be compared from the
+// same kind of start (a width screen) instead of one starting from the encoder file's predictor.
 #pragma once
 
 #include <string>
@@ -50,6 +52,7 @@ struct PredictorTrainOptions {
   std::string encoder;            // stage-1 wm.safetensors (frozen encoder, scaler, sizes)
   std::string init;               // optional wm.safetensors whose predictor + action encoder start training
   int predictor_hidden = 0;       // > 0: this predictor width (a fresh predictor if it differs from the encoder file's)
+  bool fresh_predictor = false;   // a fresh predictor even at the encoder file's width (header)
   std::vector<std::string> data;  // datasets (.h5); all must match the encoder's image size and action dim
   std::string out;                // output wm.safetensors; <stem>.csv/.png curves, <stem>.ckpt/ checkpoint
   std::string cache_dir;          // latent caches (default: <out's folder>/latents)

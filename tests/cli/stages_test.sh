@@ -125,6 +125,23 @@ if $prism train-predictor "${s2[@]}" --predictor-hidden 48 --init "$tmp/s2a/wm.s
   echo "an --init of another width accepted"; exit 1
 fi
 grep -q "init" "$tmp/err"
+# --fresh-predictor: a fresh predictor at the encoder file's own width (a width screen's control), refused with --init.
+$prism train-predictor "${s2[@]}" --fresh-predictor --out "$tmp/s2f/wm.safetensors" --cache-dir "$tmp/s2a/latents" > /dev/null
+if $prism train-predictor "${s2[@]}" --fresh-predictor --init "$tmp/s2a/wm.safetensors" --out "$tmp/s2g/wm.safetensors" \
+    --cache-dir "$tmp/s2a/latents" > /dev/null 2> "$tmp/err"; then
+  echo "--fresh-predictor with --init accepted"; exit 1
+fi
+grep -q "contradict" "$tmp/err"
+python3 - "$tmp" <<'PY'
+import json, sys
+tmp = sys.argv[1]
+from safetensors_raw import header, tensors
+f, meta = tensors(f"{tmp}/s2f/wm.safetensors"), header(f"{tmp}/s2f/wm.safetensors")[1]
+a = tensors(f"{tmp}/s2a/wm.safetensors")
+assert json.loads(meta["provenance"])["fresh_predictor"] is True
+assert json.loads(meta["config"])["predictor_hidden"] == json.loads(header(f"{tmp}/s2a/wm.safetensors")[1]["config"])["predictor_hidden"]
+assert any(f[k] != a[k] for k in f if k.startswith("predictor.")), "--fresh-predictor trained the encoder file's predictor"
+PY
 mkdir -p "$tmp/mw"
 cp "$tmp/s2w/wm.safetensors" "$tmp/mw/wm.safetensors"
 $prism eval --task pusht --models "$tmp/mw" --data "$tmp/train.h5" --method mppi --K 8 --planner '{"iterations":2}' --seed 5 \
