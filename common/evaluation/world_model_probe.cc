@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <deque>
 #include <set>
 
 #include "common/latent/latent_planner.h"
@@ -237,6 +238,12 @@ namespace {
 // The probe's state read-out (ProbeOptions::readout_frames): rows drawn from the data set by the seed, each
 // rendered from its simulator state and encoded as the probe's own frames are; rows of even-numbered episodes fit
 // it, rows of odd-numbered ones measure it. Fills *report's fit fields.
+// The task's ObservationState() (the read-out's target) as a column.
+Eigen::VectorXd ObservationVector(const Task& task) {
+  const std::vector<float> v = task.ObservationState();
+  return Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size())).cast<double>();
+}
+
 template <typename EncodeState>
 StatusOr<StateReadout> FitProbeReadout(const ProbeOptions& o, const EpisodeDataset& data, Task& task,
                                        EncodeState& encode_state, std::optional<StateReadoutReport>* report) {
@@ -252,8 +259,7 @@ StatusOr<StateReadout> FitProbeReadout(const ProbeOptions& o, const EpisodeDatas
     const int64_t row = std::min<int64_t>(rows - 1, static_cast<int64_t>(u[static_cast<size_t>(i)] * rows));
     const int64_t episode = data.EpisodeOfRow(row);
     PRISM_RETURN_IF_ERROR(encode_state(data.SimState(row), &z).WithContext("read-out row " + std::to_string(row)));
-    const std::vector<float> v = task.ObservationState();
-    const Eigen::VectorXd s = Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size())).cast<double>();
+    const Eigen::VectorXd s = ObservationVector(task);
     (episode % 2 == 0 ? fit_z : held_z).push_back(z);
     (episode % 2 == 0 ? fit_s : held_s).push_back(s);
     bar.Update(i + 1);
@@ -367,10 +373,6 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
 
   ProbeResult r;
   std::optional<StateReadout> readout;
-  auto observation = [&]() {
-    const std::vector<float> v = task->ObservationState();
-    return Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size())).cast<double>().eval();
-  };
   if (o.readout_frames > 0) {
     PRISM_ASSIGN_OR_RETURN(readout, FitProbeReadout(o, data, *task, encode_state, &r.readout));
   }
@@ -390,7 +392,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     task->Reset(DeriveKey({o.seed, static_cast<uint64_t>(i), 0x7E5E7}));
     const TaskState goal = data.SimState(sg.goal_row);
     PRISM_RETURN_IF_ERROR(encode_state(goal, &z_goal).WithContext("goal row " + std::to_string(sg.goal_row)));
-    const Eigen::VectorXd goal_obs = observation();
+    const Eigen::VectorXd goal_obs = ObservationVector(*task);
     auto readout_error = [&](const Eigen::VectorXf& z_of, const Eigen::VectorXd& truth) {
       const Eigen::VectorXd e = readout->ColumnErrors(z_of, truth);
       return std::vector<double>(e.data(), e.data() + e.size());
@@ -407,27 +409,28 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
       if (row == sg.start_row) {
         p.cost_start = cost;
         z_start = z;
-        for (int h = 0; h < hist; ++h) history.segment(static_cast<Eigen::Index>(h) * d, d) = z;  // padded as at an episode's start
       }
       emb.push_back(cost);
       truth.push_back(task->Distance(goal));
       pooled_score.push_back(-cost);  // a lower cost should mean success
       pooled_success.push_back(task->IsSuccess(goal));
     }
-    if (o.real_history) {  // slot h (oldest first) holds the frame (hist - 1 - h) blocks before the start
+    // The predictor's history: the start's embedding and, with --real-history, the real frames every action block
+    // before it (the protocol's history, 1 = only z_t, caps them as it does LatentPolicy's; so does the episode's
+    // first frame); AssembleHistory pads the other slots with the oldest kept, as at an episode's start.
+    std::deque<Eigen::VectorXf> seen{z_start};
+    if (o.real_history) {
       const int64_t first = data.ep_offset()[static_cast<size_t>(sg.episode)];
-      // The protocol's history (1: only z_t) caps the real frames, as LatentPolicy's observed_history does.
       const int kept = o.protocol.history > 0 ? std::min(o.protocol.history, hist) : hist;
-      Eigen::VectorXf oldest = z_start;
-      for (int back = 1; back < hist; ++back) {
+      for (int back = 1; back < kept; ++back) {
         const int64_t row = sg.start_row - static_cast<int64_t>(back) * c.action_block;
-        if (back < kept && row >= first) {
-          PRISM_RETURN_IF_ERROR(encode_state(data.SimState(row), &oldest).WithContext("history row " + std::to_string(row)));
-          ++p.history_frames;
-        }
-        history.segment(static_cast<Eigen::Index>(hist - 1 - back) * d, d) = oldest;
+        if (row < first) break;
+        PRISM_RETURN_IF_ERROR(encode_state(data.SimState(row), &z).WithContext("history row " + std::to_string(row)));
+        seen.push_front(z);
+        ++p.history_frames;
       }
     }
+    AssembleHistory(seen, hist, &history);
     if (auto rho = SpearmanCorrelation(emb, truth)) {
       p.spearman = *rho;
       spearman_sum += *rho;
@@ -497,7 +500,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     PRISM_RETURN_IF_ERROR(task->SetState(data.SimState(sg.start_row)));
     p.start_distance = task->Distance(goal);
     p.plan_success = ExecuteOpenLoop(*task, raw, goal, &p.plan_distance);
-    if (readout) p.readout_plan_error = readout_error(plan_final, observation());
+    if (readout) p.readout_plan_error = readout_error(plan_final, ObservationVector(*task));
     action_stats(raw, &p.plan_action_abs_mean, &p.plan_at_bound);
     PRISM_RETURN_IF_ERROR(task->Render(c.image_size, &img));
     PRISM_RETURN_IF_ERROR(wm.Encode(img, &enc, &z));

@@ -39,6 +39,13 @@ void ShiftPlan(const Eigen::VectorXf& last_plan, Eigen::Index executed, Eigen::V
   out->head(keep) = last_plan.tail(keep);
 }
 
+void AssembleHistory(const std::deque<Eigen::VectorXf>& seen, int history, Eigen::VectorXf* out) {
+  const Eigen::Index d = seen.front().size();
+  out->resize(static_cast<Eigen::Index>(history) * d);
+  const int pad = history - static_cast<int>(seen.size());
+  for (int h = 0; h < history; ++h) out->segment(static_cast<Eigen::Index>(h) * d, d) = seen[static_cast<size_t>(std::max(0, h - pad))];
+}
+
 Status LatentPolicy::Begin(const EpisodeGoal& goal, uint64_t episode_key) {
   episode_key_ = episode_key;
   seen_.clear();
@@ -61,10 +68,7 @@ Status LatentPolicy::Observe(const Image& observation) {
 
 Status LatentPolicy::Act(const Task& task, int call_index, Eigen::MatrixXf* actions, ActStats* stats) {
   if (seen_.empty()) return FailedPrecondition("LatentPolicy::Act before any observation");
-  const int hist = model_->config().history, d = model_->embed_dim();
-  history_.resize(static_cast<Eigen::Index>(hist) * d);
-  const int pad = hist - static_cast<int>(seen_.size());
-  for (int h = 0; h < hist; ++h) history_.segment(static_cast<Eigen::Index>(h) * d, d) = seen_[std::max(0, h - pad)];
+  AssembleHistory(seen_, model_->config().history, &history_);
   PlanCallStats ps;
   const PlannerConfig& c = planner_->config();
   const int a = task.action_dim(), steps = c.ExecutedBlocks() * c.action_block;

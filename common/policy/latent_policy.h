@@ -29,6 +29,12 @@ Status ApplyTaskActionBox(const Task& task, const ActionScaler& scaler, LatentPl
 // `executed` move to the front of *out, zeros after them (same size as last_plan).
 void ShiftPlan(const Eigen::VectorXf& last_plan, Eigen::Index executed, Eigen::VectorXf* out);
 
+// The predictor's history input (history * D values, oldest first) from the embeddings seen, oldest first
+// (1 to `history` of them, each of size D): slot h holds seen[max(0, h - pad)], pad = history - seen.size(), so
+// the slots before the first real frame repeat the oldest one, as at an episode's start. Allocates only when
+// *out has another size. LatentPolicy and `prism probe --real-history` build their histories with it.
+void AssembleHistory(const std::deque<Eigen::VectorXf>& seen, int history, Eigen::VectorXf* out);
+
 class LatentPolicy final : public Policy {
  public:
   // The scaler comes from the prior file when there is one, else from the world-model file.

@@ -271,6 +271,18 @@ TEST(ProtocolSwitches, ShiftPlanMovesTheUnexecutedTailToTheFront) {
   EXPECT_EQ(out, Eigen::VectorXf::Zero(10));
 }
 
+TEST(ProtocolSwitches, AssembleHistoryPutsTheOldestFirstAndPadsWithIt) {
+  // The one history builder of LatentPolicy and `prism probe --real-history`: D = 2, history 4.
+  auto vec = [](float a, float b) { return (Eigen::VectorXf(2) << a, b).finished(); };
+  Eigen::VectorXf out;
+  AssembleHistory({vec(7, 8)}, 4, &out);  // only z_t: every slot holds it
+  EXPECT_EQ(out, (Eigen::VectorXf(8) << 7, 8, 7, 8, 7, 8, 7, 8).finished());
+  AssembleHistory({vec(1, 2), vec(3, 4)}, 4, &out);  // z_{t-1}, z_t: the two slots before repeat z_{t-1}
+  EXPECT_EQ(out, (Eigen::VectorXf(8) << 1, 2, 1, 2, 1, 2, 3, 4).finished());
+  AssembleHistory({vec(1, 2), vec(3, 4), vec(5, 6), vec(7, 8)}, 4, &out);  // full: oldest first, z_t last
+  EXPECT_EQ(out, (Eigen::VectorXf(8) << 1, 2, 3, 4, 5, 6, 7, 8).finished());
+}
+
 TEST(ProtocolSwitches, ShiftWarmStartFusesThePreviousTailWithTheNextPrior) {
   // K = 1, J = 1: the plan is the initial mean (candidate 0), so the second call's plan shows
   // the default mean it started from: fuse(shift(plan 1), prior of call 2).
