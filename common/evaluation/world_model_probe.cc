@@ -235,14 +235,15 @@ nlohmann::json ProbeResult::ToJson() const {
 
 namespace {
 
-// The probe's state read-out (ProbeOptions::readout_frames): rows drawn from the data set by the seed, each
-// rendered from its simulator state and encoded as the probe's own frames are; rows of even-numbered episodes fit
-// it, rows of odd-numbered ones measure it. Fills *report's fit fields.
 // The task's ObservationState() (the read-out's target) as a column.
 Eigen::VectorXd ObservationVector(const Task& task) {
   const std::vector<float> v = task.ObservationState();
   return Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size())).cast<double>();
 }
+
+// The probe's state read-out (ProbeOptions::readout_frames): rows drawn from the data set by the seed, each
+// rendered from its simulator state and encoded as the probe's own frames are; rows of even-numbered episodes fit
+// it, rows of odd-numbered ones measure it. Fills *report's fit fields.
 
 template <typename EncodeState>
 StatusOr<StateReadout> FitProbeReadout(const ProbeOptions& o, const EpisodeDataset& data, Task& task,

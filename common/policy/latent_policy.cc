@@ -1,6 +1,7 @@
 #include "common/policy/latent_policy.h"
 
 #include <algorithm>
+#include <cassert>
 
 #include "common/util/random.h"
 
@@ -40,6 +41,7 @@ void ShiftPlan(const Eigen::VectorXf& last_plan, Eigen::Index executed, Eigen::V
 }
 
 void AssembleHistory(const std::deque<Eigen::VectorXf>& seen, int history, Eigen::VectorXf* out) {
+  assert(!seen.empty() && "AssembleHistory needs at least one embedding");
   const Eigen::Index d = seen.front().size();
   out->resize(static_cast<Eigen::Index>(history) * d);
   const int pad = history - static_cast<int>(seen.size());
