@@ -244,7 +244,6 @@ Eigen::VectorXd ObservationVector(const Task& task) {
 // The probe's state read-out (ProbeOptions::readout_frames): rows drawn from the data set by the seed, each
 // rendered from its simulator state and encoded as the probe's own frames are; rows of even-numbered episodes fit
 // it, rows of odd-numbered ones measure it. Fills *report's fit fields.
-
 template <typename EncodeState>
 StatusOr<StateReadout> FitProbeReadout(const ProbeOptions& o, const EpisodeDataset& data, Task& task,
                                        EncodeState& encode_state, std::optional<StateReadoutReport>* report) {
