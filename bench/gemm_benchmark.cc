@@ -70,8 +70,8 @@ void BM_BiasLayerNormGelu(benchmark::State& state, bool fused) {
     benchmark::DoNotOptimize(x.data());
   }
 }
-BENCHMARK_CAPTURE(BM_BiasLayerNormGelu, fused, true)->Args({192, 128})->Args({256, 128});
-BENCHMARK_CAPTURE(BM_BiasLayerNormGelu, separate_steps, false)->Args({192, 128})->Args({256, 128});
+BENCHMARK_CAPTURE(BM_BiasLayerNormGelu, fused, true)->Args({192, 128})->Args({256, 128})->Args({384, 128});
+BENCHMARK_CAPTURE(BM_BiasLayerNormGelu, separate_steps, false)->Args({192, 128})->Args({256, 128})->Args({384, 128});
 
 }  // namespace
 }  // namespace prism

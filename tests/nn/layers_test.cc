@@ -77,10 +77,11 @@ TEST(Layers, LayerNormNormalisesEachColumn) {
 }
 
 // GELU(LayerNorm(x + bias)) against the definition in double precision, on both of the kernel's paths: the
-// register-held columns (192 and 128 rows: 12 and 8 AVX-512 packets) and the step-by-step fallback (100, 40
-// rows), for a column block of a larger matrix (outer stride > rows) and columns whose mean dwarfs their spread.
+// register-held columns (192 and 128 rows: 12 and 8 AVX-512 packets) and the step-by-step fallback (384 rows,
+// the shipped PushT predictor's width; 100, 40 rows), for a column block of a larger matrix (outer stride > rows)
+// and columns whose mean dwarfs their spread.
 TEST(Layers, BiasLayerNormGeluMatchesTheDefinitionOnBothPaths) {
-  for (const int rows : {192, 128, 100, 40}) {
+  for (const int rows : {384, 192, 128, 100, 40}) {
     LayerNorm ln(rows);
     ln.weight = Eigen::VectorXf::Random(rows) * 2.0f;
     ln.bias = Eigen::VectorXf::Random(rows);
