@@ -70,6 +70,7 @@ void BM_BiasLayerNormGelu(benchmark::State& state, bool fused) {
     benchmark::DoNotOptimize(x.data());
   }
 }
+// At 384 rows (24 AVX-512 packets) `fused` runs BiasLayerNormGeluInPlace's step-by-step path (no 24-packet case).
 BENCHMARK_CAPTURE(BM_BiasLayerNormGelu, fused, true)->Args({192, 128})->Args({256, 128})->Args({384, 128});
 BENCHMARK_CAPTURE(BM_BiasLayerNormGelu, separate_steps, false)->Args({192, 128})->Args({256, 128})->Args({384, 128});
 
