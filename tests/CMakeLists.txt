@@ -9,6 +9,7 @@ add_subdirectory(latent)
 # The CLI end to end: --help everywhere, demo and bench JSON.
 add_test(NAME cli.help COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/help_test.sh $<TARGET_FILE:prism>)
 add_test(NAME cli.resumable_steps COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/resumable_steps_test.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME cli.ship_set COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/ship_set_test.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME cli.probe COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/probe_test.sh $<TARGET_FILE:prism> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli.demo_and_bench_json COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/json_test.sh $<TARGET_FILE:prism>)
 add_subdirectory(contract)
