@@ -1,5 +1,5 @@
 # Sourced (not run) by the long-job scripts: scripts/width-screen, scripts/stack-behind, scripts/longer-stage1,
-# scripts/aggregate-rounds.
+# scripts/aggregate-rounds, scripts/data-screen.
 # Each step of such a script writes one result file; a rerun skips every step whose file exists, so a script
 # stopped anywhere (a session's end, a crash, MAX_MINUTES) continues where it stopped. A step's output goes to
 # FILE.tmp and is moved to FILE only when the step finished, so a stopped step never leaves a partial FILE that a
