@@ -342,6 +342,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
         << e["val_total"] << "," << e.value("lr", 0.0) << "," << e["seconds"] << "\n";
   csv.flush();
   bool out_of_time = false, stopped_early = false;
+  long discarded_steps = 0;  // steps of an epoch cut short by --max-minutes (dropped: see below)
   int64_t n_train = n_train_all;
   for (int epoch = first_epoch; epoch < o.epochs && !out_of_time; ++epoch) {
     // This epoch's training windows and pixels: all of them, or a seeded subset of episodes that fits.
@@ -374,6 +375,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
     double sum_pred = 0, sum_sig = 0, sum_roll = 0;
     long count = 0;
     ProgressBar bar("train-wm epoch " + std::to_string(epoch + 1) + "/" + std::to_string(o.epochs), steps_per_epoch, o.progress);
+    const long epoch_first_step = step;
     for (long s = 0; s < steps_per_epoch; ++s, ++step) {
       const double lr = WarmupCosine(o.lr, step, o.warmup_steps, total_steps);
       for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
@@ -401,6 +403,16 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
     }
     bar.Finish();
     chunk_data = TrainingTensors();  // free this epoch's pixels before validation
+    // Out of time inside an epoch: its steps are dropped, unvalidated, unexported and uncheckpointed, so the exported
+    // file, the curves and the checkpoint all end at the last whole epoch and --resume redoes this one from its start
+    // (a partial epoch is not resumable bit for bit). Out of time at an epoch's last step: the epoch is whole and is
+    // validated, exported and checkpointed as any other before the run stops.
+    if (out_of_time && count < steps_per_epoch) {
+      discarded_steps = count;
+      step = epoch_first_step;
+      break;
+    }
+    step = epoch_first_step + steps_per_epoch;  // also when the time ran out at the last step (the break skips ++step)
     // Validation on a fixed subset with fixed SIGReg directions, in eval mode (BatchNorm running stats).
     const ValLosses val = Validate(wm, val_data, val_rows, o.window, sro, o.seed);
     const double vp = val.pred, vs = val.sigreg, vr = val.rollout;
@@ -457,7 +469,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
                                                  {"provenance", prov.dump()}};
       PRISM_RETURN_IF_ERROR(ExportSafetensors(*wm, o.out, meta));
     }
-    if (!out_of_time) {  // a whole epoch: checkpoint it (a partial epoch is not resumable bit for bit)
+    {  // a whole epoch (a partial one left the loop above): checkpoint it
       const nlohmann::json st = {{"run", run_key},   {"epoch", epoch + 1},   {"step", step},
                                  {"best", std::isfinite(best) ? nlohmann::json(best) : nlohmann::json(nullptr)},
                                  {"best_epoch", best_epoch}, {"epochs", epochs}, {"seconds", secs},
@@ -482,6 +494,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
                         {"select_rule", o.select_by_total ? "total" : "pred_rollout"},
                         {"epochs", epochs},       {"wall_seconds", secs},     {"params", params},
                         {"train_windows", n_train_all}, {"val_windows", w.val.size()}, {"stopped_by_time_limit", out_of_time},
+                        {"discarded_partial_epoch_steps", discarded_steps},
                         {"chunked", chunked},     {"resumed_after_epoch", first_epoch}, {"stopped_early", stopped_early},
                         {"config", c.ToJson()}, {"init_from", o.init_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.init_from)},
                         {"init_val", init_val}};

@@ -38,7 +38,10 @@ struct WorldModelTrainOptions {
   int val_windows = 1024;  // validation windows evaluated per epoch (a fixed subset)
   uint64_t seed = 0;
   int threads = 2;          // torch intra-op threads; runs are bit-reproducible at 1
-  double max_minutes = 0;   // stop after this wall time (0 = no limit), keeping the best checkpoint
+  // Stop after this wall time (0 = no limit). Checked after every step: a stop inside an epoch drops that epoch's
+  // steps (nothing of it is validated, exported or checkpointed; --resume redoes it), a stop at an epoch's last step
+  // keeps the epoch; either way the exported file, the curves and the checkpoint end at the same whole epoch.
+  double max_minutes = 0;
   // Frames whose pixels may be in memory at once (0 = no limit). A larger set is read in
   // chunks: each epoch trains on a seeded random subset of the training episodes that fits
   // (read with HDF5 hyperslabs), and validation reads only its own episodes, so 1 M-frame sets

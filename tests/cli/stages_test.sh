@@ -2,7 +2,9 @@
 # The two-stage world-model pipeline end to end on a tiny PushT set:
 #   * train-wm with --max-frames-in-memory (chunked epochs) trains, and a run stopped after
 #     epoch 1 and continued with --resume gives the same weights as an uninterrupted one; a warm
-#     restart (--init-from) starts from a trained file's weights and resumes the same way;
+#     restart (--init-from) starts from a trained file's weights and resumes the same way; a
+#     --max-minutes stop inside an epoch drops that epoch (export, curves and checkpoint end at the
+#     last whole one, and the resume is still the uninterrupted run), one at its last step keeps it;
 #   * train-predictor (stage 2 on cached latents) is bit-reproducible at one thread, reuses its
 #     latent cache, resumes bit-identically, leaves the encoder's tensors untouched, and a file it
 #     writes loads in the Eigen engine (prism eval runs with it); --predictor-hidden trains a fresh,
@@ -44,6 +46,41 @@ full = json.load(open(f"{tmp}/full.json"))
 assert [e["val_pred"] for e in r["epochs"]] == [e["val_pred"] for e in full["epochs"]], (r["epochs"], full["epochs"])
 assert a.keys() == b.keys() and all(a[k] == b[k] for k in a), "a resumed train-wm differs from an uninterrupted one"
 PY
+
+# A --max-minutes stop inside an epoch drops that epoch: the exported file, the curves and the checkpoint all end at the
+# last whole epoch, and a resume from there is still the uninterrupted run. A stop at an epoch's last step keeps it.
+$prism train-wm "${common[@]}" --out "$tmp/kill1/wm.safetensors" --stop-after-epochs 1 > /dev/null
+rm -rf "$tmp/cut" && cp -r "$tmp/kill1" "$tmp/cut"
+$prism train-wm "${common[@]}" --out "$tmp/cut/wm.safetensors" --resume --max-minutes 1e-9 > "$tmp/cut.json"
+one=(--task pusht --data "$tmp/train.h5" --epochs 2 --steps-per-epoch 1 --batch 4 --warmup 2 --threads 1
+     --max-frames-in-memory 600 --quiet --json --config "$cfg")
+$prism train-wm "${one[@]}" --out "$tmp/last/wm.safetensors" --max-minutes 1e-9 > "$tmp/last.json"
+python3 - "$tmp" <<'PY2'
+import json, sys
+tmp = sys.argv[1]
+from safetensors_raw import header, tensors
+cut = json.load(open(f"{tmp}/cut.json"))
+assert cut["stopped_by_time_limit"] is True and cut["discarded_partial_epoch_steps"] == 1, cut
+assert [e["epoch"] for e in cut["epochs"]] == [1], cut["epochs"]
+st = json.load(open(f"{tmp}/cut/wm.ckpt/state.json"))
+assert st["epoch"] == 1, st["epoch"]
+prov = json.loads(header(f"{tmp}/cut/wm.safetensors")[1]["provenance"])
+assert prov["epoch"] == st["best_epoch"] == 1, (prov["epoch"], st["best_epoch"])
+assert len(open(f"{tmp}/cut/wm.csv").read().splitlines()) == 2, "the dropped epoch has a csv row"
+PY2
+$prism train-wm "${common[@]}" --out "$tmp/cut/wm.safetensors" --resume > /dev/null
+python3 - "$tmp" <<'PY2'
+import json, sys
+tmp = sys.argv[1]
+from safetensors_raw import tensors
+a, b = tensors(f"{tmp}/full/wm.safetensors"), tensors(f"{tmp}/cut/wm.safetensors")
+assert a.keys() == b.keys() and all(a[k] == b[k] for k in a), "a resume after a mid-epoch stop differs from an uninterrupted run"
+last = json.load(open(f"{tmp}/last.json"))
+assert last["stopped_by_time_limit"] is True and last["discarded_partial_epoch_steps"] == 0, last
+assert [e["epoch"] for e in last["epochs"]] == [1] and last["epochs"][0]["step"] == 1, last["epochs"]
+st = json.load(open(f"{tmp}/last/wm.ckpt/state.json"))
+assert st["epoch"] == 1 and st["step"] == 1, "a stop at an epoch's last step should checkpoint the epoch"
+PY2
 
 # A warm restart (--init-from): starts from the trained weights (its starting validation is the file's, i.e. its
 # best epoch's), resumes bit-identically, and refuses another config, another seed (split) and a resume that drops
