@@ -154,6 +154,9 @@ void RegisterTrain(CLI::App& app) {
       ->check(CLI::Range(int64_t{0}, int64_t{1} << 40));
   wm->add_option("--stop-after-epochs", w->o.stop_after_epochs, "stop after this many whole epochs in this run (--resume continues)")
       ->check(CLI::Range(0, 1000000));
+  wm->add_option("--keep-every", w->o.keep_every,
+                 "also export every Nth whole epoch as <out stem>.epoch<N>.safetensors (0: only the best file)")
+      ->check(CLI::Range(0, 1000000));
   wm->add_flag("--resume", w->o.resume, "continue from <out stem>.ckpt/ after the last whole epoch (same options required)");
   wm->add_option("--init-from", w->o.init_from,
                  "start from this wm.safetensors' weights (same config) with a fresh optimiser and schedule: a warm restart")

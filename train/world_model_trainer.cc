@@ -342,6 +342,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
         << e["val_total"] << "," << e.value("lr", 0.0) << "," << e["seconds"] << "\n";
   csv.flush();
   bool out_of_time = false, stopped_early = false;
+  std::vector<std::string> snapshots;  // --keep-every files written by this run
   long discarded_steps = 0;  // steps of an epoch cut short by --max-minutes (dropped: see below)
   int64_t n_train = n_train_all;
   for (int epoch = first_epoch; epoch < o.epochs && !out_of_time; ++epoch) {
@@ -437,9 +438,12 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
       std::fprintf(stderr, "epoch %d: train pred %.4f sigreg %.3f rollout %.4f | val %.4f (pred %.4f, sigreg %.3f, rollout %.4f)\n",
                    epoch + 1, tp, ts, tr_roll, vt, vp, vs, vr);
     const double select = o.select_by_total ? vt : vp + o.rollout_weight * vr;
-    if (select < best) {
+    const bool is_best = select < best, keep = o.keep_every > 0 && (epoch + 1) % o.keep_every == 0;
+    if (is_best) {
       best = select;
       best_epoch = epoch + 1;
+    }
+    if (is_best || keep) {
       nlohmann::json prov = {{"dataset", o.data},
                              {"dataset_seed", ds->attributes().value("seed", nlohmann::json(nullptr))},
                              {"dataset_episodes", ds->episodes()},
@@ -467,7 +471,12 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
                                                  {"scaler", scaler.ToJson().dump()},
                                                  {"format", "prism-world-model-v1"},
                                                  {"provenance", prov.dump()}};
-      PRISM_RETURN_IF_ERROR(ExportSafetensors(*wm, o.out, meta));
+      if (is_best) PRISM_RETURN_IF_ERROR(ExportSafetensors(*wm, o.out, meta));
+      if (keep) {
+        const std::string snap = stem + ".epoch" + std::to_string(epoch + 1) + ".safetensors";
+        PRISM_RETURN_IF_ERROR(ExportSafetensors(*wm, snap, meta));
+        snapshots.push_back(snap);
+      }
     }
     {  // a whole epoch (a partial one left the loop above): checkpoint it
       const nlohmann::json st = {{"run", run_key},   {"epoch", epoch + 1},   {"step", step},
@@ -494,7 +503,7 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
                         {"select_rule", o.select_by_total ? "total" : "pred_rollout"},
                         {"epochs", epochs},       {"wall_seconds", secs},     {"params", params},
                         {"train_windows", n_train_all}, {"val_windows", w.val.size()}, {"stopped_by_time_limit", out_of_time},
-                        {"discarded_partial_epoch_steps", discarded_steps},
+                        {"discarded_partial_epoch_steps", discarded_steps}, {"snapshots", snapshots},
                         {"chunked", chunked},     {"resumed_after_epoch", first_epoch}, {"stopped_early", stopped_early},
                         {"config", c.ToJson()}, {"init_from", o.init_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.init_from)},
                         {"init_val", init_val}};

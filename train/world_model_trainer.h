@@ -50,6 +50,11 @@ struct WorldModelTrainOptions {
   // Stop after this many whole epochs in this run (0 = no limit), checkpointed: a long training split
   // into pieces (e.g. one per session) with --resume.
   int stop_after_epochs = 0;
+  // Also export every keep_every-th whole epoch (0 = none) as <out stem>.epoch<N>.safetensors, with the same
+  // metadata as the best file (its provenance names the epoch): candidates a rule other than validation error
+  // (e.g. planning success on training pairs) can choose among after the run. Not part of the run's identity:
+  // a resumed run may change it, and snapshots already written stay.
+  int keep_every = 0;
   // Continue from <out stem>.ckpt/ (model, optimiser, epoch, best, curves), written after every
   // epoch; the options must match. A resumed run is bit-identical to an uninterrupted one at one thread.
   bool resume = false;

@@ -5,6 +5,7 @@
 #     restart (--init-from) starts from a trained file's weights and resumes the same way; a
 #     --max-minutes stop inside an epoch drops that epoch (export, curves and checkpoint end at the
 #     last whole one, and the resume is still the uninterrupted run), one at its last step keeps it;
+#     --keep-every exports each Nth epoch beside the best file;
 #   * train-predictor (stage 2 on cached latents) is bit-reproducible at one thread, reuses its
 #     latent cache, resumes bit-identically, leaves the encoder's tensors untouched, and a file it
 #     writes loads in the Eigen engine (prism eval runs with it); --predictor-hidden trains a fresh,
@@ -22,7 +23,7 @@ $prism collect --task pusht --episodes 16 --seed 3 --image-size 16 --pace 0.6 --
 base=(--task pusht --data "$tmp/train.h5" --epochs 2 --steps-per-epoch 3 --batch 4 --warmup 2 --threads 1
        --max-frames-in-memory 600 --quiet --json)
 common=("${base[@]}" --config "$cfg")
-$prism train-wm "${common[@]}" --out "$tmp/full/wm.safetensors" > "$tmp/full.json"
+$prism train-wm "${common[@]}" --out "$tmp/full/wm.safetensors" --keep-every 1 > "$tmp/full.json"
 # Stopped after its first epoch (checkpointed), then resumed.
 $prism train-wm "${common[@]}" --out "$tmp/kill/wm.safetensors" --stop-after-epochs 1 > "$tmp/stopped.json"
 $prism train-wm "${common[@]}" --out "$tmp/kill/wm.safetensors" --resume > "$tmp/resumed.json"
@@ -35,6 +36,16 @@ assert all(e["train_windows_this_epoch"] < j["train_windows"] for e in j["epochs
 st = json.load(open(tmp + "/stopped.json"))
 assert st["stopped_early"] is True and len(st["epochs"]) == 1, st
 assert json.load(open(tmp + "/resumed.json"))["resumed_after_epoch"] == 1
+# --keep-every 1: every whole epoch exported beside the best file, named and labelled by its epoch; the best file is
+# the snapshot of the best epoch.
+from safetensors_raw import header, tensors
+assert j["snapshots"] == [f"{tmp}/full/wm.epoch{n}.safetensors" for n in (1, 2)], j["snapshots"]
+for n in (1, 2):
+    assert json.loads(header(f"{tmp}/full/wm.epoch{n}.safetensors")[1]["provenance"])["epoch"] == n
+best = json.loads(header(f"{tmp}/full/wm.safetensors")[1]["provenance"])["epoch"]
+assert best == j["best_epoch"], (best, j["best_epoch"])
+assert tensors(f"{tmp}/full/wm.safetensors") == tensors(f"{tmp}/full/wm.epoch{best}.safetensors")
+assert json.load(open(tmp + "/stopped.json"))["snapshots"] == [], "no --keep-every, no snapshots"
 PY
 python3 - "$tmp" <<'PY'
 import json, sys
