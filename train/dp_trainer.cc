@@ -189,13 +189,27 @@ StatusOr<nlohmann::json> TrainDiffusionPolicy(const DpTrainOptions& o) {
   double best = INFINITY, prior_seconds = 0;
   long best_step = -1;
   nlohmann::json evals = nlohmann::json::array(), best_val = nullptr;
-  const nlohmann::json identity = {{"steps", o.steps}, {"batch", o.batch}, {"seed", o.seed}, {"wm_digest", wm_digest},
-                                   {"data", o.data}, {"config", pc.ToJson()}, {"goal_offset", o.goal_offset}};
+  const nlohmann::json base_identity = {{"steps", o.steps}, {"batch", o.batch}, {"seed", o.seed}, {"wm_digest", wm_digest},
+                                        {"data", o.data}, {"config", pc.ToJson()}, {"goal_offset", o.goal_offset}};
+  // The optimiser and validation options, part of the identity since session 31 (a checkpoint written before holds
+  // none and is checked on the rest only).
+  const nlohmann::json options = {{"lr", o.lr},
+                                  {"weight_decay", o.weight_decay},
+                                  {"warmup_steps", o.warmup_steps},
+                                  {"val_fraction", o.val_fraction},
+                                  {"val_samples", o.val_samples},
+                                  {"val_sample_chunks", o.val_sample_chunks},
+                                  {"eval_every", eval_every},
+                                  {"split_seed", o.split_seed}};
+  nlohmann::json identity = base_identity;
+  identity["options"] = options;
   if (o.resume && ckpt.HasState()) {
     PRISM_ASSIGN_OR_RETURN(nlohmann::json st, ckpt.ReadState());
-    if (st.value("identity", nlohmann::json()) != identity)
+    nlohmann::json stored = st.value("identity", nlohmann::json());
+    if (stored.is_object() && !stored.contains("options")) stored["options"] = options;  // an older checkpoint
+    if (stored != identity)
       return FailedPrecondition("train-dp: the checkpoint '" + ckpt.path() + "' was made with other options (steps, batch, seed, "
-                                "sizes, goal offset, world model or data); rerun without --resume to start over");
+                                "sizes, goal offset, world model, data, learning rate, schedule or validation); rerun without --resume to start over");
     PRISM_RETURN_IF_ERROR(ckpt.Load(st, ckpt_items));
     step = st.at("step").get<long>();
     best = st.at("best").is_null() ? INFINITY : st.at("best").get<double>();

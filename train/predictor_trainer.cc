@@ -269,8 +269,26 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
   long best_step = -1;
   nlohmann::json evals = nlohmann::json::array(), best_val = nullptr;
   double prior_seconds = 0;
+  // The loss and optimiser options, checked on resume since session 31 (a checkpoint written before holds none and is
+  // checked on the rest only).
+  const nlohmann::json options = {{"lr", o.lr},
+                                  {"weight_decay", o.weight_decay},
+                                  {"warmup_steps", o.warmup_steps},
+                                  {"grad_clip", o.grad_clip},
+                                  {"rollout_weight", o.rollout_weight},
+                                  {"pad_probability", o.pad_probability},
+                                  {"horizon", o.horizon},
+                                  {"val_fraction", o.val_fraction},
+                                  {"val_windows", o.val_windows},
+                                  {"eval_every", eval_every},
+                                  {"split_seed", o.split_seed},
+                                  {"init", o.init}};
   if (o.resume && ckpt.HasState()) {
     PRISM_ASSIGN_OR_RETURN(nlohmann::json st, ckpt.ReadState());
+    if (st.contains("options") && st["options"] != options)
+      return FailedPrecondition("train-predictor: the checkpoint '" + ckpt.path() + "' was made with other options (learning rate, "
+                                "schedule, loss weights, horizon, validation, evaluation interval, split seed or --init); "
+                                "rerun without --resume to start over");
     if (st.value("total_steps", -1L) != total_steps || st.value("batch", -1) != o.batch || st.value("seed", uint64_t{0}) != o.seed ||
         st.value("encoder_digest", std::string()) != enc_digest || st.value("data", nlohmann::json()) != nlohmann::json(o.data) ||
         st.value("predictor_hidden", eigen_wm.config().predictor_hidden) != c.predictor_hidden ||
@@ -294,7 +312,7 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
   auto save_checkpoint = [&]() -> Status {
     const nlohmann::json st = {{"step", step},          {"total_steps", total_steps}, {"batch", o.batch},
                          {"seed", o.seed},         {"encoder_digest", enc_digest}, {"data", o.data},
-                         {"predictor_hidden", c.predictor_hidden}, {"fresh_predictor", widened},
+                         {"predictor_hidden", c.predictor_hidden}, {"fresh_predictor", widened}, {"options", options},
                          {"best", std::isfinite(best) ? nlohmann::json(best) : nlohmann::json(nullptr)},
                          {"best_step", best_step}, {"best_val", best_val},     {"evals", evals},
                          {"seconds", elapsed()}};

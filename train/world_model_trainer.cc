@@ -297,9 +297,20 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
                                   {"batch", o.batch}, {"seed", o.seed},     {"config", c.ToJson()},
                                   {"lr", o.lr},       {"window", o.window}, {"max_frames_in_memory", o.max_frames_in_memory}};
   if (!o.init_from.empty()) run_key["init_from"] = o.init_from;
+  // The loss and optimiser options, part of the run's identity since session 31. A checkpoint written before them
+  // holds only the keys above and is checked on those (its run cannot be told apart on these).
+  const nlohmann::json loss_key = {{"sigreg_lambda", o.sigreg_lambda},   {"rollout_weight", o.rollout_weight},
+                                   {"weight_decay", o.weight_decay},     {"warmup_steps", o.warmup_steps},
+                                   {"grad_clip", o.grad_clip},           {"sigreg_directions", o.sigreg_directions},
+                                   {"select_by_total", o.select_by_total}, {"val_fraction", o.val_fraction},
+                                   {"val_windows", o.val_windows}};
+  run_key.update(loss_key);
   if (o.resume && ckpt.HasState()) {
     PRISM_ASSIGN_OR_RETURN(nlohmann::json st, ckpt.ReadState());
-    if (st.value("run", nlohmann::json()) != run_key)
+    nlohmann::json stored = st.value("run", nlohmann::json::object()), expected = run_key;
+    if (stored.is_object() && !stored.contains("sigreg_lambda"))  // an older checkpoint: compare what it recorded
+      for (const auto& [k, v] : loss_key.items()) expected.erase(k);
+    if (stored != expected)
       return FailedPrecondition("train-wm: the checkpoint '" + ckpt.path() + "' was made with other options; rerun without --resume");
     PRISM_RETURN_IF_ERROR(ckpt.Load(st, ckpt_items));
     first_epoch = st.at("epoch").get<int>();
@@ -410,7 +421,6 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
     // validated, exported and checkpointed as any other before the run stops.
     if (out_of_time && count < steps_per_epoch) {
       discarded_steps = count;
-      step = epoch_first_step;
       break;
     }
     step = epoch_first_step + steps_per_epoch;  // also when the time ran out at the last step (the break skips ++step)
@@ -478,16 +488,15 @@ StatusOr<nlohmann::json> TrainWorldModel(const WorldModelTrainOptions& o) {
         snapshots.push_back(snap);
       }
     }
-    {  // a whole epoch (a partial one left the loop above): checkpoint it
-      const nlohmann::json st = {{"run", run_key},   {"epoch", epoch + 1},   {"step", step},
-                                 {"best", std::isfinite(best) ? nlohmann::json(best) : nlohmann::json(nullptr)},
-                                 {"best_epoch", best_epoch}, {"epochs", epochs}, {"seconds", secs},
-                                 {"init_val", init_val}};
-      PRISM_RETURN_IF_ERROR(ckpt.Save(ckpt_items, st));
-      if (o.stop_after_epochs > 0 && epoch + 1 - first_epoch >= o.stop_after_epochs && epoch + 1 < o.epochs) {
-        stopped_early = true;
-        break;
-      }
+    // A whole epoch (a partial one left the loop above): checkpoint it.
+    const nlohmann::json st = {{"run", run_key},   {"epoch", epoch + 1},   {"step", step},
+                               {"best", std::isfinite(best) ? nlohmann::json(best) : nlohmann::json(nullptr)},
+                               {"best_epoch", best_epoch}, {"epochs", epochs}, {"seconds", secs},
+                               {"init_val", init_val}};
+    PRISM_RETURN_IF_ERROR(ckpt.Save(ckpt_items, st));
+    if (o.stop_after_epochs > 0 && epoch + 1 - first_epoch >= o.stop_after_epochs && epoch + 1 < o.epochs) {
+      stopped_early = true;
+      break;
     }
   }
   LinePlotOptions po;

@@ -30,6 +30,10 @@ if $prism train-dp "${dp[@]}" --steps 9 --eval-every 3 --out "$tmp/dp3/dp.safete
   echo "resume with other options accepted"; exit 1
 fi
 grep -q "other options" "$tmp/err"
+if $prism train-dp "${dp[@]}" --steps 6 --eval-every 3 --lr 1e-4 --out "$tmp/dp3/dp.safetensors" --resume > /dev/null 2> "$tmp/err"; then
+  echo "resume with another --lr accepted"; exit 1
+fi
+grep -q "other options" "$tmp/err"
 test -s "$tmp/dp1/dp.csv" && test -s "$tmp/dp1/dp.png"
 python3 - "$tmp" <<'PY'
 import json, sys

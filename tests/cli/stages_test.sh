@@ -69,7 +69,7 @@ $prism train-wm "${one[@]}" --out "$tmp/last/wm.safetensors" --max-minutes 1e-9 
 python3 - "$tmp" <<'PY2'
 import json, sys
 tmp = sys.argv[1]
-from safetensors_raw import header, tensors
+from safetensors_raw import header
 cut = json.load(open(f"{tmp}/cut.json"))
 assert cut["stopped_by_time_limit"] is True and cut["discarded_partial_epoch_steps"] == 1, cut
 assert [e["epoch"] for e in cut["epochs"]] == [1], cut["epochs"]
@@ -80,12 +80,32 @@ assert prov["epoch"] == st["best_epoch"] == 1, (prov["epoch"], st["best_epoch"])
 assert len(open(f"{tmp}/cut/wm.csv").read().splitlines()) == 2, "the dropped epoch has a csv row"
 PY2
 $prism train-wm "${common[@]}" --out "$tmp/cut/wm.safetensors" --resume > /dev/null
+# The loss options are part of the run's identity: a resume with another SIGReg weight is refused; a checkpoint written
+# before they were (its run key without them) still resumes, to the uninterrupted run.
+rm -rf "$tmp/lam" && cp -r "$tmp/kill1" "$tmp/lam"
+if $prism train-wm "${common[@]}" --sigreg-lambda 0.5 --out "$tmp/lam/wm.safetensors" --resume > /dev/null 2> "$tmp/err"; then
+  echo "a resume with another --sigreg-lambda accepted"; exit 1
+fi
+grep -q "other options" "$tmp/err"
+rm -rf "$tmp/old" && cp -r "$tmp/kill1" "$tmp/old"
+python3 - "$tmp/old/wm.ckpt/state.json" <<'PY2'
+import json, sys
+st = json.load(open(sys.argv[1]))
+assert st["run"]["sigreg_lambda"] == 0.09, st["run"]
+for k in ("sigreg_lambda", "rollout_weight", "weight_decay", "warmup_steps", "grad_clip", "sigreg_directions",
+          "select_by_total", "val_fraction", "val_windows"):
+    del st["run"][k]
+json.dump(st, open(sys.argv[1], "w"))
+PY2
+$prism train-wm "${common[@]}" --out "$tmp/old/wm.safetensors" --resume > /dev/null
 python3 - "$tmp" <<'PY2'
 import json, sys
 tmp = sys.argv[1]
 from safetensors_raw import tensors
 a, b = tensors(f"{tmp}/full/wm.safetensors"), tensors(f"{tmp}/cut/wm.safetensors")
 assert a.keys() == b.keys() and all(a[k] == b[k] for k in a), "a resume after a mid-epoch stop differs from an uninterrupted run"
+c = tensors(f"{tmp}/old/wm.safetensors")
+assert a.keys() == c.keys() and all(a[k] == c[k] for k in a), "a resume from a checkpoint without loss options differs"
 last = json.load(open(f"{tmp}/last.json"))
 assert last["stopped_by_time_limit"] is True and last["discarded_partial_epoch_steps"] == 0, last
 assert [e["epoch"] for e in last["epochs"]] == [1] and last["epochs"][0]["step"] == 1, last["epochs"]
@@ -138,6 +158,10 @@ $prism train-predictor "${s2[@]}" --out "$tmp/s2c/wm.safetensors" --windows 6400
 $prism train-predictor "${s2[@]}" --out "$tmp/s2d/wm.safetensors" --windows 6400 --cache-dir "$tmp/s2a/latents" > "$tmp/s2d.json"
 if $prism train-predictor "${s2[@]}" --out "$tmp/s2c/wm.safetensors" --windows 128 --resume > /dev/null 2> "$tmp/err"; then
   echo "resume with other options accepted"; exit 1
+fi
+grep -q "other options" "$tmp/err"
+if $prism train-predictor "${s2[@]}" --out "$tmp/s2c/wm.safetensors" --windows 6400 --lr 5e-4 --resume > /dev/null 2> "$tmp/err"; then
+  echo "resume with another --lr accepted"; exit 1
 fi
 grep -q "other options" "$tmp/err"
 python3 - "$tmp" <<'PY'
