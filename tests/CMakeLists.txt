@@ -12,6 +12,7 @@ add_test(NAME cli.resumable_steps COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/resuma
 add_test(NAME cli.ship_set COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/ship_set_test.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME cli.stats_py COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/stats_py_test.py ${PROJECT_SOURCE_DIR})
 add_test(NAME cli.probe COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/probe_test.sh $<TARGET_FILE:prism> ${PROJECT_SOURCE_DIR})
+add_test(NAME cli.eval_in_batches COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/eval_in_batches_test.sh $<TARGET_FILE:prism> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli.demo_and_bench_json COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/json_test.sh $<TARGET_FILE:prism>)
 add_subdirectory(contract)
 add_subdirectory(tasks)
