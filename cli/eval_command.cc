@@ -11,6 +11,7 @@ namespace {
 
 struct EvalArgs {
   std::string task, method = "prism_mppi", models, data, planner_json, protocol_json, task_options_json;
+  std::string oracle_cost = "state";
   int k = 128, episodes = 50, first = 0, threads = 1;
   uint64_t seed = 0;
   double s = -1;
@@ -37,6 +38,11 @@ int RunEval(const EvalArgs& a) {
   o.first_episode = a.first;
   o.threads = a.threads;
   o.progress = !a.quiet;
+  auto oracle_cost = ParseOracleCost(a.oracle_cost);
+  if (!oracle_cost.ok()) return Fail("--oracle-cost: " + oracle_cost.status().message());
+  o.oracle_cost = *oracle_cost;
+  if (o.oracle_cost != OracleCostKind::kState && !MethodIsOracle(o.method))
+    return Fail("--oracle-cost " + a.oracle_cost + " is for the oracles (oracle_mppi, oracle_cem), not " + a.method);
   // The pair set: the evaluation set, or under protocol.pairs = "train" the models' training set.
   const bool train_pairs = o.protocol.pairs == contract::PairSource::kTrainSet;
   const std::string data_path = a.data.empty() ? "data/" + PairSetFile(a.task, o.protocol) : a.data;
@@ -48,9 +54,9 @@ int RunEval(const EvalArgs& a) {
                     " (or pass --data)",
                 1);
   ModelBundle models;
-  if (!MethodIsOracle(o.method)) {
+  if (!MethodIsOracle(o.method) || o.oracle_cost == OracleCostKind::kEmbedding) {
     const std::string dir = a.models.empty() ? "models/" + a.task : a.models;
-    auto b = ModelBundle::LoadFor(dir, o.method);
+    auto b = MethodIsOracle(o.method) ? ModelBundle::Load(dir, /*need_prior=*/false) : ModelBundle::LoadFor(dir, o.method);
     if (!b.ok()) return Fail(b.status().ToString(), 1);
     models = *b;
   }
@@ -68,6 +74,8 @@ int RunEval(const EvalArgs& a) {
   j["protocol"] = o.protocol.ToJson();
   if (auto t = MakeTask(o.task, o.task_options); t.ok()) j["task_options"] = (*t)->options();
   j["threads"] = o.threads;
+  if (MethodIsOracle(o.method)) j["oracle_cost"] = std::string(OracleCostName(o.oracle_cost));
+  if (o.oracle_cost == OracleCostKind::kEmbedding) j["models"] = a.models.empty() ? "models/" + a.task : a.models;
   if (a.json) {
     std::cout << j.dump(2) << "\n";
   } else {
@@ -98,6 +106,9 @@ void RegisterEval(CLI::App& app) {
   cmd->add_option("--protocol", a->protocol_json, std::string(kProtocolFlagHelp) + "; also goal_offset, budget");
   cmd->add_option("--task-options", a->task_options_json,
                   "simulator options as JSON (pusht: friction, clip_actions; default the reference's: 0, false)");
+  cmd->add_option("--oracle-cost", a->oracle_cost,
+                  "the oracles' cost: state (the task's distance, default) or embedding (the world model's embedding "
+                  "distance of the true final frame: the learned cost on the true dynamics, a diagnostic)");
   cmd->add_option("--threads", a->threads, "episodes in parallel (results do not depend on it)")->check(CLI::Range(1, 256));
   cmd->add_flag("--json", a->json, "print JSON with per-episode records");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");

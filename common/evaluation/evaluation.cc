@@ -101,11 +101,16 @@ Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const 
 }
 
 StatusOr<std::unique_ptr<Policy>> MakePolicy(Method method, const PlannerConfig& config, const ModelBundle& models,
-                                             const Task& task, const ActionScaler& dataset_scaler) {
+                                             const Task& task, const ActionScaler& dataset_scaler,
+                                             OracleCostKind oracle_cost) {
   if (MethodIsOracle(method)) {
-    PRISM_ASSIGN_OR_RETURN(auto p, OraclePolicy::Create(method, config, task, dataset_scaler));
+    PRISM_ASSIGN_OR_RETURN(auto p, OraclePolicy::Create(method, config, task, dataset_scaler, oracle_cost,
+                                                        models.world_model.get()));
     return std::unique_ptr<Policy>(std::move(p));
   }
+  if (oracle_cost != OracleCostKind::kState)
+    return InvalidArgument("the embedding cost is an oracle's option (oracle_mppi, oracle_cem), not method '" +
+                           std::string(MethodName(method)) + "'s");
   if (!models.world_model) return FailedPrecondition("method '" + std::string(MethodName(method)) + "' needs models (--models DIR)");
   if (models.world_model->config().action_dim != task.action_dim())
     return InvalidArgument("world model has action_dim " + std::to_string(models.world_model->config().action_dim) +
@@ -125,7 +130,7 @@ StatusOr<EpisodeWorkers> MakeEpisodeWorkers(const EvalOptions& o, int threads, c
   const PlannerConfig planner = ProtocolPlanner(o.protocol, o.method, o.planner);
   for (int i = 0; i < threads; ++i) {
     PRISM_ASSIGN_OR_RETURN(auto t, o.make_task ? o.make_task() : MakeTask(o.task, o.task_options));
-    PRISM_ASSIGN_OR_RETURN(auto p, MakePolicy(o.method, planner, models, *t, dataset_scaler));
+    PRISM_ASSIGN_OR_RETURN(auto p, MakePolicy(o.method, planner, models, *t, dataset_scaler, o.oracle_cost));
     w.tasks.push_back(std::move(t));
     w.policies.push_back(std::move(p));
   }

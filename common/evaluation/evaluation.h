@@ -25,6 +25,7 @@
 #include "common/nn/world_model.h"
 #include "common/planning/method.h"
 #include "common/planning/planner_config.h"
+#include "common/policy/oracle_policy.h"
 #include "common/policy/policy.h"
 
 namespace prism {
@@ -52,6 +53,9 @@ struct EvalOptions {
   int episodes = 50;
   int threads = 1;
   bool progress = false;
+  // The oracles' cost (oracle_policy.h): the task's state distance, or the world model's embedding distance on the
+  // true dynamics (needs `models`' world model). Other methods must leave it kState.
+  OracleCostKind oracle_cost = OracleCostKind::kState;
   // Makes each thread's task; defaults to the registry's MakeTask(task, task_options). Tests inject fakes here.
   std::function<StatusOr<std::unique_ptr<Task>>()> make_task;
   // Checked before each episode starts (from the episode threads: it must be thread-safe); once it returns true,
@@ -80,8 +84,9 @@ struct EpisodeWorkers {
 StatusOr<EpisodeWorkers> MakeEpisodeWorkers(const EvalOptions& options, int threads, const ModelBundle& models,
                                             const ActionScaler& dataset_scaler);
 
-// A fresh policy for one thread.
+// A fresh policy for one thread. `oracle_cost` is read by the oracles only; kEmbedding elsewhere is an error.
 StatusOr<std::unique_ptr<Policy>> MakePolicy(Method method, const PlannerConfig& config, const ModelBundle& models,
-                                             const Task& task, const ActionScaler& dataset_scaler);
+                                             const Task& task, const ActionScaler& dataset_scaler,
+                                             OracleCostKind oracle_cost = OracleCostKind::kState);
 
 }  // namespace prism

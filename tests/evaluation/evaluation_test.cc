@@ -265,6 +265,125 @@ TEST(Evaluation, OracleCemSolvesThePointTaskWithTheCemPlanner) {
   std::filesystem::remove(path);
 }
 
+// A small random world model for the point task (2-D actions, 16 px frames).
+WorldModelConfig PointWorldModelConfig() {
+  WorldModelConfig c;
+  c.image_size = 16;
+  c.embed_dim = 8;
+  c.encoder_channels = {4, 6};
+  c.projector_hidden = 12;
+  c.action_dim = 2;
+  c.action_block = 2;
+  c.action_hidden = 7;
+  c.action_embed = 5;
+  c.history = 1;
+  c.predictor_hidden = 10;
+  c.predictor_depth = 2;
+  return c;
+}
+
+TEST(Evaluation, OracleEmbeddingCostIsTheEncodersDistanceOfTheTrueFinalFrame) {
+  const WorldModel wm = *WorldModel::Random(PointWorldModelConfig(), 7);
+  PointTask task;
+  task.Reset(3);
+  const TaskState start = task.GetState();
+  const float push[2] = {1, -1};
+  for (int i = 0; i < 6; ++i) task.Step(push);
+  const TaskState goal = task.GetState();
+  Image goal_image, frame;
+  ASSERT_TRUE(task.Render(16, &goal_image).ok());
+  EncoderWorkspace ws;
+  Eigen::VectorXf goal_z, z;
+  ASSERT_TRUE(wm.Encode(goal_image, &ws, &goal_z).ok());
+
+  const int steps = 4;
+  Eigen::MatrixXf candidates = Eigen::MatrixXf::Random(2 * steps, 5);
+  Eigen::VectorXf embedding_costs(5), state_costs(5);
+  OracleCost embedding(task.Clone(), ActionScaler::Identity(2), &wm);
+  embedding.Bind(start, goal, goal_z);
+  embedding.Evaluate(candidates, embedding_costs);
+  OracleCost state(task.Clone(), ActionScaler::Identity(2));
+  state.Bind(start, goal);
+  state.Evaluate(candidates, state_costs);
+  for (int k = 0; k < 5; ++k) {
+    PointTask sim;
+    ASSERT_TRUE(sim.SetState(start).ok());
+    for (int t = 0; t < steps; ++t) sim.Step(candidates.col(k).data() + 2 * t);
+    ASSERT_TRUE(sim.Render(16, &frame).ok());
+    ASSERT_TRUE(wm.Encode(frame, &ws, &z).ok());
+    EXPECT_NEAR(embedding_costs[k], (z - goal_z).squaredNorm(), 1e-5f * (1 + embedding_costs[k])) << k;
+    EXPECT_NEAR(state_costs[k], sim.Distance(goal), 1e-6) << k;
+  }
+  EXPECT_FALSE(embedding_costs.isApprox(state_costs));
+}
+
+TEST(Evaluation, OracleEmbeddingCostRunsEpisodesAndNamesItsErrors) {
+  EXPECT_EQ(*ParseOracleCost("state"), OracleCostKind::kState);
+  EXPECT_EQ(*ParseOracleCost("embedding"), OracleCostKind::kEmbedding);
+  auto bad = ParseOracleCost("latent");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("state, embedding"), std::string::npos) << bad.status().message();
+
+  auto wm = std::make_shared<const WorldModel>(*WorldModel::Random(PointWorldModelConfig(), 8));
+  PointTask task;
+  PlannerConfig config;
+  config.samples = 16;
+  config.iterations = 2;
+  auto none = OraclePolicy::Create(Method::kOracleCem, config, task, ActionScaler::Identity(2), OracleCostKind::kEmbedding);
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.status().message().find("needs a world model"), std::string::npos) << none.status().message();
+  WorldModelConfig wide = PointWorldModelConfig();
+  wide.action_dim = 3;
+  const WorldModel wm3 = *WorldModel::Random(wide, 8);
+  auto mismatch = OraclePolicy::Create(Method::kOracleCem, config, task, ActionScaler::Identity(2),
+                                       OracleCostKind::kEmbedding, &wm3);
+  ASSERT_FALSE(mismatch.ok());
+  EXPECT_NE(mismatch.status().message().find("action_dim 3"), std::string::npos) << mismatch.status().message();
+  auto p = OraclePolicy::Create(Method::kOracleCem, config, task, ActionScaler::Identity(2), OracleCostKind::kEmbedding,
+                                wm.get());
+  ASSERT_TRUE(p.ok()) << p.status().ToString();
+  EXPECT_EQ((*p)->image_size(), 16);  // the runner renders the goal frame at the encoder's size
+  auto q = OraclePolicy::Create(Method::kOracleCem, config, task, ActionScaler::Identity(2), OracleCostKind::kState,
+                                wm.get());
+  ASSERT_TRUE(q.ok());
+  EXPECT_EQ((*q)->image_size(), 0);  // the state cost renders nothing
+  ModelBundle models;
+  models.world_model = wm;
+  auto cem = MakePolicy(Method::kCem, config, models, task, ActionScaler::Identity(2), OracleCostKind::kEmbedding);
+  ASSERT_FALSE(cem.ok());
+  EXPECT_NE(cem.status().message().find("oracle's option"), std::string::npos) << cem.status().message();
+
+  const std::string path = WritePointDataset("prism_point_eval_embedding.h5", 10, 12);
+  auto ds = EpisodeDataset::Open(path);
+  ASSERT_TRUE(ds.ok());
+  EvalOptions o;
+  o.task = "point";
+  o.method = Method::kOracleCem;
+  o.oracle_cost = OracleCostKind::kEmbedding;
+  o.planner = config;
+  o.protocol.goal_offset = 5;
+  o.protocol.budget = 12;
+  o.episodes = 4;
+  o.seed = 3;
+  o.make_task = []() -> StatusOr<std::unique_ptr<Task>> { return std::unique_ptr<Task>(new PointTask()); };
+  EXPECT_FALSE(RunEvaluation(o, **ds, ModelBundle{}).ok());  // no world model: named, not a crash
+  auto one = RunEvaluation(o, **ds, models);
+  ASSERT_TRUE(one.ok()) << one.status().ToString();
+  o.threads = 2;
+  auto two = RunEvaluation(o, **ds, models);
+  ASSERT_TRUE(two.ok());
+  o.oracle_cost = OracleCostKind::kState;
+  auto by_state = RunEvaluation(o, **ds, models);
+  ASSERT_TRUE(by_state.ok());
+  bool differ = false;
+  for (int i = 0; i < o.episodes; ++i) {
+    EXPECT_EQ(one->records[i].final_distance, two->records[i].final_distance) << i;
+    differ |= one->records[i].final_distance != by_state->records[i].final_distance;
+  }
+  EXPECT_TRUE(differ);  // the cost is what the planner ranks by
+  std::filesystem::remove(path);
+}
+
 TEST(Evaluation, WorldModelMethodsNeedModels) {
   const std::string path = WritePointDataset("prism_point_nomodels.h5", 5, 1);
   auto ds = EpisodeDataset::Open(path);
