@@ -12,6 +12,7 @@
 #include "common/evaluation/evaluation.h"
 #include "common/evaluation/protocol.h"
 #include "tests/evaluation/fake_task.h"
+#include "tests/testing/tiny_models.h"
 
 namespace prism {
 namespace {
@@ -265,25 +266,8 @@ TEST(Evaluation, OracleCemSolvesThePointTaskWithTheCemPlanner) {
   std::filesystem::remove(path);
 }
 
-// A small random world model for the point task (2-D actions, 16 px frames).
-WorldModelConfig PointWorldModelConfig() {
-  WorldModelConfig c;
-  c.image_size = 16;
-  c.embed_dim = 8;
-  c.encoder_channels = {4, 6};
-  c.projector_hidden = 12;
-  c.action_dim = 2;
-  c.action_block = 2;
-  c.action_hidden = 7;
-  c.action_embed = 5;
-  c.history = 1;
-  c.predictor_hidden = 10;
-  c.predictor_depth = 2;
-  return c;
-}
-
 TEST(Evaluation, OracleEmbeddingCostIsTheEncodersDistanceOfTheTrueFinalFrame) {
-  const WorldModel wm = *WorldModel::Random(PointWorldModelConfig(), 7);
+  const WorldModel wm = MakeTinyModels(16, 1, 7).wm;  // 2-D actions, 16 px frames: the point task's
   PointTask task;
   task.Reset(3);
   const TaskState start = task.GetState();
@@ -324,7 +308,7 @@ TEST(Evaluation, OracleEmbeddingCostRunsEpisodesAndNamesItsErrors) {
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.status().message().find("state, embedding"), std::string::npos) << bad.status().message();
 
-  auto wm = std::make_shared<const WorldModel>(*WorldModel::Random(PointWorldModelConfig(), 8));
+  auto wm = std::make_shared<const WorldModel>(MakeTinyModels(16, 1, 8).wm);
   PointTask task;
   PlannerConfig config;
   config.samples = 16;
@@ -332,7 +316,7 @@ TEST(Evaluation, OracleEmbeddingCostRunsEpisodesAndNamesItsErrors) {
   auto none = OraclePolicy::Create(Method::kOracleCem, config, task, ActionScaler::Identity(2), OracleCostKind::kEmbedding);
   ASSERT_FALSE(none.ok());
   EXPECT_NE(none.status().message().find("needs a world model"), std::string::npos) << none.status().message();
-  WorldModelConfig wide = PointWorldModelConfig();
+  WorldModelConfig wide = wm->config();
   wide.action_dim = 3;
   const WorldModel wm3 = *WorldModel::Random(wide, 8);
   auto mismatch = OraclePolicy::Create(Method::kOracleCem, config, task, ActionScaler::Identity(2),
