@@ -56,7 +56,7 @@ int RunEval(const EvalArgs& a) {
   ModelBundle models;
   if (!MethodIsOracle(o.method) || o.oracle_cost == OracleCostKind::kEmbedding) {
     const std::string dir = a.models.empty() ? "models/" + a.task : a.models;
-    auto b = MethodIsOracle(o.method) ? ModelBundle::Load(dir, /*need_prior=*/false) : ModelBundle::LoadFor(dir, o.method);
+    auto b = ModelBundle::LoadFor(dir, o.method);  // an oracle: the world model alone
     if (!b.ok()) return Fail(b.status().ToString(), 1);
     models = *b;
   }

@@ -28,15 +28,12 @@ void OracleCost::Evaluate(const Eigen::Ref<const Eigen::MatrixXf>& candidates, E
       continue;
     }
     for (Eigen::Index t = 0; t < steps; ++t) sim_->Step(raw_.data() + t * a);
-    if (!encoder_) {
+    if (!encoder_)
       costs[k] = static_cast<float>(sim_->Distance(goal_));
-      continue;
-    }
-    if (!sim_->Render(encoder_->config().image_size, &frame_).ok() || !encoder_->Encode(frame_, &ws_, &z_).ok()) {
+    else if (sim_->Render(encoder_->config().image_size, &frame_).ok() && encoder_->Encode(frame_, &ws_, &z_).ok())
+      costs[k] = (z_ - goal_z_).squaredNorm();
+    else
       costs[k] = NAN;
-      continue;
-    }
-    costs[k] = (z_ - goal_z_).squaredNorm();
   }
 }
 
