@@ -15,6 +15,7 @@ void RegisterEval(CLI::App& app);     // prism eval
 void RegisterProbe(CLI::App& app);    // prism probe
 void RegisterPlannerData(CLI::App& app);  // prism planner-data
 void RegisterDataInfo(CLI::App& app);     // prism data-info
+void RegisterDistanceProbe(CLI::App& app);  // prism distance-probe
 void RegisterModelsDigest(CLI::App& app);  // prism models-digest
 void RegisterReproduce(CLI::App& app);  // prism reproduce
 void RegisterNightly(CLI::App& app);    // prism nightly

@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
   prism::cli::RegisterProbe(app);
   prism::cli::RegisterPlannerData(app);
   prism::cli::RegisterDataInfo(app);
+  prism::cli::RegisterDistanceProbe(app);
   prism::cli::RegisterModelsDigest(app);
   prism::cli::RegisterReproduce(app);
   prism::cli::RegisterNightly(app);

@@ -86,6 +86,7 @@ add_library(prism_evaluation STATIC
   evaluation/evaluation.cc
   evaluation/world_model_probe.cc
   evaluation/state_readout.cc
+  evaluation/distance_probe.cc
   evaluation/planner_data.cc
 )
 target_link_libraries(prism_evaluation PUBLIC prism_policy prism_contract prism_dataset prism_tasks prism_stats)

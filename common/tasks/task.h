@@ -78,6 +78,10 @@ class Task {
   // Where the manipulated object's position sits in ObservationState() (PushT: block x, y in
   // pixels; Cube: cube x, y, z in metres), for dataset statistics such as the mean displacement.
   virtual std::vector<int> ObjectPositionColumns() const = 0;
+  // Where the agent's own position sits in ObservationState() (PushT: agent x, y in pixels; Cube: the
+  // end effector's x, y, z in metres), for reports that set the object against the agent (prism
+  // distance-probe). Empty: the task has no separate agent.
+  virtual std::vector<int> AgentPositionColumns() const { return {}; }
   // One name per ObservationState() value (PushT: agent_x, ..., agent_vy), for reports that speak of a
   // column (prism probe's state read-out), and the columns that hold angles in radians (PushT: block_angle;
   // Cube: ee_yaw), which such reports compare modulo 2 pi.

@@ -2,7 +2,7 @@
 # Every prism subcommand answers --help with a usage text and exit code 0.
 set -euo pipefail
 prism="$1"
-for cmd in "" "demo" "bench" "bench plan" "collect" "eval" "probe" "planner-data" "data-info" "models-digest" "reproduce" "nightly"; do
+for cmd in "" "demo" "bench" "bench plan" "collect" "eval" "probe" "planner-data" "data-info" "distance-probe" "models-digest" "reproduce" "nightly"; do
   out=$($prism $cmd --help)
   grep -qi "usage" <<< "$out" || { echo "no usage text for 'prism $cmd --help'"; exit 1; }
 done

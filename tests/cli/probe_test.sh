@@ -151,4 +151,23 @@ if err=$($prism planner-data --task pusht --data "$tmp/eval.h5" --out "$tmp/pd.h
   echo "planner-data --protocol warm accepted"; exit 1
 fi
 grep -q "must be heldout, reference or a JSON object" <<< "$err" || { echo "unhelpful error: $err"; exit 1; }
+# prism distance-probe on the same set: JSON in range, the same seed gives the same numbers, a bad --goals is named.
+dp_args=(--task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --frames 300 --goals 40 --seed 3 --quiet --json)
+$prism distance-probe "${dp_args[@]}" > "$tmp/dp1.json"
+$prism distance-probe "${dp_args[@]}" > "$tmp/dp2.json"
+cmp -s "$tmp/dp1.json" "$tmp/dp2.json" || { echo "distance-probe is not deterministic"; exit 1; }
+python3 - "$tmp/dp1.json" <<'EOF2'
+import json, sys
+p = json.load(open(sys.argv[1]))
+assert p["frames"] == 300 and p["goals"] == 40 and p["match_radius"] == 20, p
+assert 0 < p["goals_with_object"] <= 40 and 0 <= p["goals_with_both"] <= 40, p
+for k in ["object_over_agent", "nearest_object_match", "object_match_rate"]:
+    assert 0 <= p[k] <= 1, k
+assert -1 <= p["spearman_object"] <= 1 and -1 <= p["spearman_agent"] <= 1, p
+assert p["median_cost_all"] > 0, p
+EOF2
+if err=$($prism distance-probe --task pusht --data "$tmp/eval.h5" --frames 10 --goals 20 2>&1); then
+  echo "distance-probe --goals > --frames accepted"; exit 1
+fi
+grep -q "exceeds --frames" <<< "$err" || { echo "unhelpful error: $err"; exit 1; }
 echo ok

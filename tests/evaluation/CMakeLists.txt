@@ -1,4 +1,4 @@
 add_executable(prism_evaluation_tests evaluation_test.cc protocol_modes_test.cc world_model_probe_test.cc
-  state_readout_test.cc)
+  state_readout_test.cc distance_probe_test.cc)
 target_link_libraries(prism_evaluation_tests PRIVATE prism_evaluation GTest::gtest_main)
 gtest_discover_tests(prism_evaluation_tests DISCOVERY_TIMEOUT 60)

@@ -86,6 +86,7 @@ class CubeTask final : public Task {
   double Distance(const TaskState& goal) const override;
   std::vector<float> ObservationState() const override;
   std::vector<int> ObjectPositionColumns() const override { return {5, 6, 7}; }  // cube x, y, z
+  std::vector<int> AgentPositionColumns() const override { return {0, 1, 2}; }  // ee x, y, z
   std::vector<std::string> ObservationStateNames() const override {
     return {"ee_x", "ee_y", "ee_z", "ee_yaw", "gripper", "cube_x", "cube_y", "cube_z", "cube_qw", "cube_qx", "cube_qy",
             "cube_qz"};

@@ -81,6 +81,7 @@ class PushTTask final : public Task {
   double Distance(const TaskState& goal) const override;
   std::vector<float> ObservationState() const override;
   std::vector<int> ObjectPositionColumns() const override { return {pusht::kBlockX, pusht::kBlockY}; }
+  std::vector<int> AgentPositionColumns() const override { return {pusht::kAgentX, pusht::kAgentY}; }
   std::vector<std::string> ObservationStateNames() const override {
     return {"agent_x", "agent_y", "block_x", "block_y", "block_angle", "agent_vx", "agent_vy"};
   }
