@@ -149,15 +149,23 @@ StatusOr<DistancePreference> ProbeEmbeddingDistance(const DistanceProbeOptions& 
   EncoderWorkspace ws;
   Image img;
   Eigen::VectorXf z;
+  std::vector<int64_t> row_of(static_cast<size_t>(o.frames));
+  for (size_t i = 0; i < row_of.size(); ++i) row_of[i] = std::min<int64_t>(rows - 1, static_cast<int64_t>(u[i] * rows));
+  // Read in row order (the pixels are chunked and compressed along rows), fill in draw order.
+  std::vector<int> order(static_cast<size_t>(o.frames));
+  for (int i = 0; i < o.frames; ++i) order[static_cast<size_t>(i)] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int x, int y) { return row_of[static_cast<size_t>(x)] < row_of[static_cast<size_t>(y)]; });
   ProgressBar bar("distance probe: encoding frames", o.frames, o.progress);
-  for (int i = 0; i < o.frames; ++i) {
-    const int64_t row = std::min<int64_t>(rows - 1, static_cast<int64_t>(u[static_cast<size_t>(i)] * rows));
+  for (int k = 0; k < o.frames; ++k) {
+    const int i = order[static_cast<size_t>(k)];
+    const int64_t row = row_of[static_cast<size_t>(i)];
     PRISM_RETURN_IF_ERROR(data.ReadImage(row, &img).WithContext("row " + std::to_string(row)));
     PRISM_RETURN_IF_ERROR(wm.Encode(img, &ws, &z));
     z_all.col(i) = z;
     states.col(i) = data.states().row(row).transpose().cast<double>();
     episodes[static_cast<size_t>(i)] = data.EpisodeOfRow(row);
-    bar.Update(i + 1);
+    bar.Update(k + 1);
   }
   bar.Finish();
   return MeasureDistancePreference(z_all, states, episodes, task->ObjectPositionColumns(),
