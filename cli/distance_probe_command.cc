@@ -1,5 +1,6 @@
 // prism distance-probe: which part of the state the encoder's embedding distance weighs
 // (common/evaluation/distance_probe.h).
+#include <cmath>
 #include <iostream>
 
 #include "cli/commands.h"
@@ -69,6 +70,17 @@ int RunDistanceProbe(const DistanceProbeArgs& a) {
               r->spearman_agent);
   std::printf("  median cost: object matches %.4g, agent matches %.4g, all candidates %.4g\n",
               r->median_cost_object_match, r->median_cost_agent_match, r->median_cost_all);
+  auto profile = [&](const char* what, const std::vector<DistanceBin>& bins) {
+    std::printf("  median cost by the %s's distance:", what);
+    for (const DistanceBin& b : bins)
+      if (std::isinf(b.hi))
+        std::printf("  >= %g: %.4g", b.lo, b.median_cost);
+      else
+        std::printf("  [%g, %g): %.4g", b.lo, b.hi, b.median_cost);
+    std::printf("\n");
+  };
+  profile("object", r->object_profile);
+  profile("agent", r->agent_profile);
   return 0;
 }
 

@@ -19,6 +19,24 @@ double ColumnDistance(const Eigen::MatrixXd& states, const std::vector<int>& col
 
 double MedianOr0(std::vector<double> v) { return v.empty() ? 0.0 : Median(std::move(v)); }
 
+// The profile's bin edges in units of the match radius.
+constexpr double kBinEdges[] = {0, 1, 2, 4, 8, INFINITY};
+constexpr int kBins = 5;
+
+int BinOf(double distance, double radius) {
+  int b = 0;
+  while (b + 1 < kBins && distance >= kBinEdges[b + 1] * radius) ++b;
+  return b;
+}
+
+nlohmann::json ProfileJson(const std::vector<DistanceBin>& bins) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const DistanceBin& b : bins)
+    j.push_back({{"lo", b.lo}, {"hi", std::isinf(b.hi) ? nlohmann::json(nullptr) : nlohmann::json(b.hi)},
+                 {"goals", b.goals}, {"median_cost", b.median_cost}});
+  return j;
+}
+
 }  // namespace
 
 nlohmann::json DistancePreference::ToJson() const {
@@ -34,7 +52,9 @@ nlohmann::json DistancePreference::ToJson() const {
           {"spearman_agent", spearman_agent},
           {"median_cost_object_match", median_cost_object_match},
           {"median_cost_agent_match", median_cost_agent_match},
-          {"median_cost_all", median_cost_all}};
+          {"median_cost_all", median_cost_all},
+          {"object_profile", ProfileJson(object_profile)},
+          {"agent_profile", ProfileJson(agent_profile)}};
 }
 
 StatusOr<DistancePreference> MeasureDistancePreference(const Eigen::MatrixXf& embeddings, const Eigen::MatrixXd& states,
@@ -68,7 +88,10 @@ StatusOr<DistancePreference> MeasureDistancePreference(const Eigen::MatrixXf& em
   std::vector<double> med_obj, med_agent, med_all;
   std::vector<double> cost, d_o, d_a, pair_cost, obj_cost, agent_cost;
   std::vector<bool> positive;
+  // [bin]: per goal, the goal's median cost in the bin (object and agent profiles); [bin] within a goal: its costs.
+  std::vector<std::vector<double>> obj_bin_medians(kBins), agent_bin_medians(kBins), obj_bin(kBins), agent_bin(kBins);
   for (Eigen::Index g = 0; g < goals; ++g) {
+    for (int b = 0; b < kBins; ++b) obj_bin[b].clear(), agent_bin[b].clear();
     cost.clear();
     d_o.clear();
     d_a.clear();
@@ -85,6 +108,8 @@ StatusOr<DistancePreference> MeasureDistancePreference(const Eigen::MatrixXf& em
       cost.push_back(c);
       d_o.push_back(o);
       d_a.push_back(a);
+      obj_bin[BinOf(o, match_radius)].push_back(c);
+      agent_bin[BinOf(a, match_radius)].push_back(c);
       const bool object_match = o <= match_radius, agent_match = a <= match_radius && o > 2 * match_radius;
       if (object_match || agent_match) {
         pair_cost.push_back(-c);  // RocAuc: a higher score ranks first, so the lower cost scores higher
@@ -111,6 +136,10 @@ StatusOr<DistancePreference> MeasureDistancePreference(const Eigen::MatrixXf& em
     if (!obj_cost.empty()) med_obj.push_back(Median(obj_cost));
     if (!agent_cost.empty()) med_agent.push_back(Median(agent_cost));
     med_all.push_back(Median(cost));
+    for (int b = 0; b < kBins; ++b) {
+      if (!obj_bin[b].empty()) obj_bin_medians[b].push_back(Median(obj_bin[b]));
+      if (!agent_bin[b].empty()) agent_bin_medians[b].push_back(Median(agent_bin[b]));
+    }
   }
   if (rate_n == 0) return InvalidArgument("distance probe: every frame comes from one episode; no goal has a candidate");
   r.object_over_agent = r.goals_with_both > 0 ? auc_sum / r.goals_with_both : 0;
@@ -121,6 +150,11 @@ StatusOr<DistancePreference> MeasureDistancePreference(const Eigen::MatrixXf& em
   r.median_cost_object_match = MedianOr0(med_obj);
   r.median_cost_agent_match = MedianOr0(med_agent);
   r.median_cost_all = MedianOr0(med_all);
+  for (int b = 0; b < kBins; ++b) {
+    const double lo = kBinEdges[b] * match_radius, hi = kBinEdges[b + 1] * match_radius;
+    r.object_profile.push_back({lo, hi, static_cast<int>(obj_bin_medians[b].size()), MedianOr0(obj_bin_medians[b])});
+    r.agent_profile.push_back({lo, hi, static_cast<int>(agent_bin_medians[b].size()), MedianOr0(agent_bin_medians[b])});
+  }
   return r;
 }
 

@@ -24,7 +24,12 @@
 //                       beside object_match_rate (the fraction of candidates that are: what a
 //                       cost blind to the object would score);
 //   spearman_object, spearman_agent   Spearman's correlation of c with d_o and with d_a over the
-//                       goal's candidates.
+//                       goal's candidates;
+//   object_profile, agent_profile   the cost against distance: candidates binned by d_o (d_a) at
+//                       [0, 1), [1, 2), [2, 4), [4, 8), [8, inf) x r, per bin the median over goals of
+//                       the goal's median cost there. A profile that keeps rising says the distance
+//                       still tells a far object's position; one that is flat from some bin on says the
+//                       cost has no slope there for a planner to descend.
 // Limits: the frames are the data set's (the expert's distribution), so arm and object poses are
 // as correlated as the expert makes them; candidates from other episodes break the within-episode
 // correlation but not the expert's habits (e.g. the gripper closed while carrying).
@@ -43,6 +48,13 @@
 
 namespace prism {
 
+// One bin of a cost-against-distance profile.
+struct DistanceBin {
+  double lo = 0, hi = 0;  // distance range [lo, hi) in the state's units (hi = inf for the last)
+  int goals = 0;          // goals with a candidate in the bin
+  double median_cost = 0; // the median over those goals of the goal's median cost in the bin
+};
+
 struct DistancePreference {
   int frames = 0;            // frames encoded
   int goals = 0;             // goals asked for (the first `goals` frames)
@@ -55,6 +67,7 @@ struct DistancePreference {
   double spearman_object = 0, spearman_agent = 0;
   // Medians over goals of the goal's median cost of its object matches / agent matches / all candidates.
   double median_cost_object_match = 0, median_cost_agent_match = 0, median_cost_all = 0;
+  std::vector<DistanceBin> object_profile, agent_profile;
 
   nlohmann::json ToJson() const;
 };

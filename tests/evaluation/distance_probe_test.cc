@@ -1,5 +1,7 @@
 #include "common/evaluation/distance_probe.h"
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "common/util/random.h"
@@ -46,6 +48,21 @@ TEST(DistanceProbe, AnObjectOnlyEmbeddingPutsObjectMatchesFirst) {
   EXPECT_GT(r->spearman_object, 0.99);
   EXPECT_LT(std::abs(r->spearman_agent), 0.1);
   EXPECT_LT(r->median_cost_object_match, r->median_cost_agent_match);
+  // The cost is the object's squared distance: its profile rises bin by bin; against the agent's distance it is flat.
+  ASSERT_EQ(r->object_profile.size(), 5u);
+  ASSERT_EQ(r->agent_profile.size(), 5u);
+  EXPECT_DOUBLE_EQ(r->object_profile[0].lo, 0.0);
+  EXPECT_DOUBLE_EQ(r->object_profile[1].lo, 0.1);
+  EXPECT_DOUBLE_EQ(r->object_profile[4].lo, 0.8);
+  EXPECT_TRUE(std::isinf(r->object_profile[4].hi));
+  for (size_t b = 1; b < 5; ++b) {
+    if (r->object_profile[b].goals == 0) continue;
+    EXPECT_GT(r->object_profile[b].median_cost, r->object_profile[b - 1].median_cost) << b;
+  }
+  for (size_t b = 0; b < 3; ++b) {  // bins every goal fills
+    EXPECT_GT(r->agent_profile[b].goals, 90);
+    EXPECT_NEAR(r->agent_profile[b].median_cost, r->agent_profile[0].median_cost, 0.5 * r->agent_profile[0].median_cost);
+  }
 }
 
 TEST(DistanceProbe, AnAgentHeavyEmbeddingPutsAgentMatchesFirst) {
