@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <deque>
 #include <set>
 
@@ -69,6 +70,10 @@ nlohmann::json ProbePair::ToJson() const {
           {"expert_at_bound", expert_at_bound},   {"plan_at_bound", plan_at_bound},
           {"expert_progress", expert_progress},   {"expert_off_axis", expert_off_axis},
           {"expert_block_error", expert_block_error},
+          {"expert_block_cost", expert_block_cost},
+          {"expert_block_cost_predicted", expert_block_cost_predicted},
+          {"expert_block_object_distance", expert_block_object_distance},
+          {"start_object_distance", start_object_distance},
           {"history_frames", history_frames}};
   if (!readout_goal_error.empty()) {
     j["readout_goal_error"] = readout_goal_error;
@@ -222,6 +227,9 @@ nlohmann::json ProbeResult::ToJson() const {
           {"expert_progress_median", expert_progress_median},
           {"expert_off_axis_share_median", expert_off_axis_share_median},
           {"expert_block_error_ratio_median", expert_block_error_ratio_median},
+          {"expert_block_cost_ratio_median", expert_block_cost_ratio_median},
+          {"expert_block_cost_predicted_ratio_median", expert_block_cost_predicted_ratio_median},
+          {"expert_block_object_distance_ratio_median", expert_block_object_distance_ratio_median},
           {"seconds", seconds},
           {"pairs", p}};
   nlohmann::json bins = nlohmann::json::array();
@@ -334,6 +342,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
   if (task->action_dim() != c.action_dim)
     return InvalidArgument("world model has action_dim " + std::to_string(c.action_dim) + ", task '" + o.task + "' has " +
                            std::to_string(task->action_dim()));
+  const std::vector<int> object_columns = task->ObjectPositionColumns();
   PRISM_ASSIGN_OR_RETURN(auto planner, LatentPlanner::Create(o.method, o.planner, &wm, prior));
   PRISM_RETURN_IF_ERROR(ApplyTaskActionBox(*task, *scaler, planner.get()));
   const int a = c.action_dim, d = c.embed_dim, hist = c.history;
@@ -437,6 +446,17 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
       ++spearman_n;
     }
 
+    // The object's distance at a row of the data set to the goal frame's (the stored states).
+    auto object_distance = [&](int64_t row) {
+      double sq = 0;
+      for (int col : object_columns) {
+        const double diff = data.states()(row, col) - data.states()(sg.goal_row, col);
+        sq += diff * diff;
+      }
+      return std::sqrt(sq);
+    };
+    p.start_object_distance = object_distance(sg.start_row);
+
     // The expert's 25 actions: their model cost, then executed open loop.
     for (int t = 0; t < steps; ++t) expert.col(t) = data.actions().row(sg.start_row + t).transpose();
     Eigen::VectorXf normalised = Eigen::Map<const Eigen::VectorXf>(expert.data(), expert.size());
@@ -447,6 +467,10 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     for (size_t b = 0; b < block_z.size(); ++b) {
       const auto pred = roll.trajectory.block((hist + static_cast<Eigen::Index>(b)) * d, 0, d, 1);
       p.expert_block_error.push_back((pred - block_z[b]).squaredNorm());
+      p.expert_block_cost.push_back((block_z[b] - z_goal).squaredNorm());
+      p.expert_block_cost_predicted.push_back((pred - z_goal).squaredNorm());
+      p.expert_block_object_distance.push_back(
+          object_distance(sg.start_row + static_cast<int64_t>(b + 1) * c.action_block));
       if (readout) {
         const int64_t row = sg.start_row + static_cast<int64_t>(b + 1) * c.action_block;
         p.readout_expert_block_error.push_back(
@@ -579,6 +603,18 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     for (const ProbePair& p : r.pairs)
       if (p.cost_start > 0) ratio.push_back(p.expert_block_error[static_cast<size_t>(b)] / p.cost_start);
     r.expert_block_error_ratio_median.push_back(Median(ratio));
+    std::vector<double> real, predicted, object;
+    for (const ProbePair& p : r.pairs) {
+      const size_t bi = static_cast<size_t>(b);
+      if (p.cost_start > 0) {
+        real.push_back(p.expert_block_cost[bi] / p.cost_start);
+        predicted.push_back(p.expert_block_cost_predicted[bi] / p.cost_start);
+      }
+      if (p.start_object_distance > 0) object.push_back(p.expert_block_object_distance[bi] / p.start_object_distance);
+    }
+    r.expert_block_cost_ratio_median.push_back(real.empty() ? 0.0 : Median(real));
+    r.expert_block_cost_predicted_ratio_median.push_back(predicted.empty() ? 0.0 : Median(predicted));
+    r.expert_block_object_distance_ratio_median.push_back(object.empty() ? 0.0 : Median(object));
   }
   r.plan_farther_than_start = farther / n;
   r.expert_success_rate = expert_ok / n;

@@ -104,6 +104,12 @@ struct ProbePair {
   // The expert rollout block by block: ||f_b(expert actions) - h(frame start + b B)||^2 for b = 1..H (B env steps per
   // block): does its error arise in the first block or build up over the horizon?
   std::vector<double> expert_block_error;
+  // The cost along the expert's path, block by block (b = 1..H): the real frame's, ||h(frame start + b B) - z_g||^2,
+  // the expert rollout's prediction of it, ||f_b(expert actions) - z_g||^2, and the object's distance to the goal
+  // frame's there (Task::ObjectPositionColumns of the stored states). Where the real cost stays flat until the object
+  // is near and the predicted one falls early, the predictor's landscape is wider than the encoder's.
+  std::vector<double> expert_block_cost, expert_block_cost_predicted, expert_block_object_distance;
+  double start_object_distance = 0;  // the object's distance at the start frame to the goal frame's
   int history_frames = 1;    // distinct real frames in the predictor's history (1: the start frame, padded)
   double cost_plan = 0;      // the model cost of the returned plan (its predicted final embedding)
   double cost_plan_reached = 0;  // ||h(frame the plan really reaches) - z_g||^2
@@ -199,6 +205,10 @@ struct ProbeResult {
   // Per block b = 1..H, the median over pairs of expert_block_error / cost_start (the last is expert_cost_ratio_median
   // but for the goal frame's own embedding: the same frame, so the same value).
   std::vector<double> expert_block_error_ratio_median;
+  // Per block b = 1..H, the medians over pairs of expert_block_cost / cost_start, expert_block_cost_predicted /
+  // cost_start and expert_block_object_distance / start_object_distance (1 at the start, 0 at the goal).
+  std::vector<double> expert_block_cost_ratio_median, expert_block_cost_predicted_ratio_median,
+      expert_block_object_distance_ratio_median;
   double plan_farther_than_start = 0;  // fraction of pairs where the plan ends farther from the goal than it started
   std::optional<PrecisionAgreement> bf16;  // with ProbeOptions::compare_bf16
   std::optional<SecondOpinion> second_opinion;  // with ProbeOptions::second_opinion

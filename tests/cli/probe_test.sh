@@ -45,6 +45,18 @@ for x in p["pairs"]:
     assert len(e) == 5 and all(v >= 0 for v in e), e
     assert abs(e[-1] - x["cost_expert"]) <= 1e-5 * max(1.0, x["cost_expert"]), (e, x["cost_expert"])
 assert len(p["expert_block_error_ratio_median"]) == 5
+# The cost along the expert path: the last block is the goal frame itself (cost 0, the object at the goal), and
+# its prediction is the final embedding of the expert rollout.
+for x in p["pairs"]:
+    c, cp, od = x["expert_block_cost"], x["expert_block_cost_predicted"], x["expert_block_object_distance"]
+    assert len(c) == len(cp) == len(od) == 5 and min(c + cp + od) >= 0, x
+    assert c[-1] == 0 and od[-1] == 0, (c, od)
+    assert abs(cp[-1] - x["cost_expert"]) <= 1e-5 * max(1.0, x["cost_expert"]), (cp, x["cost_expert"])
+    assert x["start_object_distance"] >= 0
+for k in ["expert_block_cost_ratio_median", "expert_block_cost_predicted_ratio_median",
+          "expert_block_object_distance_ratio_median"]:
+    assert len(p[k]) == 5 and all(v >= 0 for v in p[k]), (k, p[k])
+assert p["expert_block_cost_ratio_median"][-1] == 0 and p["expert_block_object_distance_ratio_median"][-1] == 0
 '
 # --second-opinion with the same file: the second model's costs are the first's (to the rounding of the plan's trip
 # through the action scaler and back), so it is fooled wherever the first is.
