@@ -84,7 +84,7 @@ StatusOr<DistancePreference> MeasureDistancePreference(const Eigen::MatrixXf& em
 struct DistanceProbeOptions {
   std::string task;          // pusht or cube: the columns (Task::ObjectPositionColumns, AgentPositionColumns)
   int frames = 4000;         // rows drawn uniformly (with the seed) from the set and encoded
-  int goals = 500;           // the first `goals` of them are goals
+  int goals = 500;           // the first `goals` of them are goals (at most `frames`: more are clamped to it)
   double match_radius = 0;   // > 0
   uint64_t seed = 0;         // picks the rows
   bool progress = true;      // a progress bar on stderr while frames are encoded
