@@ -16,7 +16,7 @@ torch::Tensor Activate(Activation a, const torch::Tensor& x) {
 }
 }  // namespace
 
-EncoderImpl::EncoderImpl(const WorldModelConfig& c) : activation(c.encoder_activation) {
+EncoderImpl::EncoderImpl(const WorldModelConfig& c) : activation(c.encoder_activation), pool(c.encoder_pool) {
   convs = register_module("convs", nn::ModuleList());
   bns = register_module("bns", nn::ModuleList());
   int in = 3, size = c.image_size;
@@ -26,7 +26,12 @@ EncoderImpl::EncoderImpl(const WorldModelConfig& c) : activation(c.encoder_activ
     size = (size + 2 * c.encoder_padding - c.encoder_kernel) / c.encoder_stride + 1;
     in = ch;
   }
-  fc = register_module("fc", nn::Linear(in * size * size, c.embed_dim));
+  fc = register_module("fc", nn::Linear(c.EncoderFeatureWidth(), c.embed_dim));
+  if (pool == EncoderPool::kSpatialSoftmax) {
+    // u_k = (2k + 1) / S - 1; row i*S + j of the grid is cell (i, j): [u_j, u_i] (x, then y).
+    torch::Tensor u = (torch::arange(size, torch::kFloat32) * 2 + 1) / size - 1;
+    grid = torch::stack({u.repeat({size}), u.repeat_interleave(size)}, 1);
+  }
 }
 
 torch::Tensor EncoderImpl::forward(torch::Tensor x) {
@@ -34,6 +39,10 @@ torch::Tensor EncoderImpl::forward(torch::Tensor x) {
     x = convs[i]->as<nn::Conv2d>()->forward(x);
     x = bns[i]->as<nn::BatchNorm2d>()->forward(x);
     x = Activate(activation, x);
+  }
+  if (pool == EncoderPool::kSpatialSoftmax) {
+    torch::Tensor p = torch::softmax(x.flatten(2), 2);                // (N, C, S*S)
+    return fc->forward(torch::matmul(p, grid.to(x.device())).flatten(1));  // (N, C, 2) -> (N, 2C)
   }
   return fc->forward(x.flatten(1));
 }

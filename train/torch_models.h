@@ -23,6 +23,8 @@ struct EncoderImpl : torch::nn::Module {
   torch::nn::ModuleList convs, bns;
   torch::nn::Linear fc{nullptr};
   Activation activation;
+  EncoderPool pool;
+  torch::Tensor grid;  // (S*S, 2): cell centres [u_j, u_i] for the spatial softmax (not a parameter or buffer)
 };
 TORCH_MODULE(Encoder);
 

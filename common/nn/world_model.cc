@@ -1,6 +1,7 @@
 #include "common/nn/world_model.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "common/nn/model_io.h"
 #include "common/nn/safetensors.h"
@@ -15,6 +16,8 @@ constexpr float kStd[3] = {0.229f, 0.224f, 0.225f};
 
 }  // namespace
 
+const char* EncoderPoolName(EncoderPool p) { return p == EncoderPool::kSpatialSoftmax ? "spatial_softmax" : "flatten"; }
+
 StatusOr<WorldModelConfig> WorldModelConfig::ForTask(const std::string& task_dims) {
   WorldModelConfig c;
   if (task_dims == "pusht") c.action_dim = 2;
@@ -24,7 +27,7 @@ StatusOr<WorldModelConfig> WorldModelConfig::ForTask(const std::string& task_dim
 }
 
 nlohmann::json WorldModelConfig::ToJson() const {
-  return {{"family", "prism-jepa-cnn"},
+  nlohmann::json j = {{"family", "prism-jepa-cnn"},
           {"image_size", image_size},
           {"embed_dim", embed_dim},
           {"encoder_channels", encoder_channels},
@@ -40,12 +43,15 @@ nlohmann::json WorldModelConfig::ToJson() const {
           {"history", history},
           {"predictor_hidden", predictor_hidden},
           {"predictor_depth", predictor_depth}};
+  // Only when not the default, so files written before the field existed re-save byte for byte.
+  if (encoder_pool != EncoderPool::kFlatten) j["encoder_pool"] = EncoderPoolName(encoder_pool);
+  return j;
 }
 
 StatusOr<WorldModelConfig> WorldModelConfig::FromJson(const nlohmann::json& j) {
   if (!j.is_object()) return InvalidArgument("world-model config must be a JSON object");
   static const char* kKnown[] = {"family", "image_size", "embed_dim", "encoder_channels", "encoder_kernel",
-                                 "encoder_stride", "encoder_padding", "encoder_activation", "projector_hidden",
+                                 "encoder_stride", "encoder_padding", "encoder_activation", "encoder_pool", "projector_hidden",
                                  "action_dim", "action_block", "action_hidden", "action_embed", "history",
                                  "predictor_hidden", "predictor_depth"};
   for (const auto& [key, _] : j.items()) {
@@ -67,6 +73,11 @@ StatusOr<WorldModelConfig> WorldModelConfig::FromJson(const nlohmann::json& j) {
   PRISM_RETURN_IF_ERROR(JsonString(j, "encoder_activation", &act));
   if (!ParseActivation(act, &c.encoder_activation))
     return InvalidArgument("world-model config: unknown encoder_activation '" + act + "' (gelu, silu, relu)");
+  std::string pool = EncoderPoolName(c.encoder_pool);
+  PRISM_RETURN_IF_ERROR(JsonString(j, "encoder_pool", &pool));
+  if (pool == "spatial_softmax") c.encoder_pool = EncoderPool::kSpatialSoftmax;
+  else if (pool != "flatten")
+    return InvalidArgument("world-model config: unknown encoder_pool '" + pool + "' (flatten, spatial_softmax)");
   PRISM_RETURN_IF_ERROR(JsonInt(j, "projector_hidden", &c.projector_hidden));
   PRISM_RETURN_IF_ERROR(JsonInt(j, "action_dim", &c.action_dim));
   PRISM_RETURN_IF_ERROR(JsonInt(j, "action_block", &c.action_block));
@@ -90,15 +101,26 @@ Status WorldModelConfig::Validate() const {
   return Status::Ok();
 }
 
+int WorldModelConfig::EncoderMapSize() const {
+  int size = image_size;
+  for (size_t i = 0; i < encoder_channels.size(); ++i)
+    size = (size + 2 * encoder_padding - encoder_kernel) / encoder_stride + 1;
+  return size;
+}
+
+int WorldModelConfig::EncoderFeatureWidth() const {
+  const int c = encoder_channels.empty() ? 3 : encoder_channels.back(), s = EncoderMapSize();
+  return encoder_pool == EncoderPool::kSpatialSoftmax ? 2 * c : c * s * s;
+}
+
 WorldModel::WorldModel(const WorldModelConfig& c) : config_(c) {
-  int in = 3, size = c.image_size;
+  int in = 3;
   for (int ch : c.encoder_channels) {
     convs_.emplace_back(in, ch, c.encoder_kernel, c.encoder_stride, c.encoder_padding);
     conv_bns_.emplace_back(ch);
-    size = convs_.back().OutSize(size);
     in = ch;
   }
-  fc_ = Linear(in * size * size, c.embed_dim);
+  fc_ = Linear(c.EncoderFeatureWidth(), c.embed_dim);
   proj_in_ = Linear(c.embed_dim, c.projector_hidden);
   proj_bn_ = BatchNorm(c.projector_hidden);
   proj_out_ = Linear(c.projector_hidden, c.embed_dim);
@@ -210,9 +232,29 @@ Status WorldModel::Encode(const Image& image, EncoderWorkspace* ws, Eigen::Vecto
     size = convs_[i].OutSize(size);
     x = y;
   }
-  // PyTorch flattens CHW: the transpose of our (C x HW) map, read column-major.
-  ws->cols = x->transpose();
-  ws->flat = Eigen::Map<const Eigen::VectorXf>(ws->cols.data(), ws->cols.size());
+  if (config_.encoder_pool == EncoderPool::kSpatialSoftmax) {
+    // Row c of the (C x HW) map is channel c, column i*S + j its cell (i, j): softmax per row, then the expected
+    // cell centre, written [x_0, y_0, x_1, y_1, ...] as PyTorch's (N, C, 2) flattens.
+    const int channels = static_cast<int>(x->rows());
+    ws->flat.resize(2 * channels);
+    for (int c = 0; c < channels; ++c) {
+      const float peak = x->row(c).maxCoeff();
+      double total = 0, ex = 0, ey = 0;
+      for (int i = 0; i < size; ++i)
+        for (int j = 0; j < size; ++j) {
+          const double e = std::exp(double((*x)(c, i * size + j) - peak));
+          total += e;
+          ex += e * ((2.0 * j + 1) / size - 1);
+          ey += e * ((2.0 * i + 1) / size - 1);
+        }
+      ws->flat[2 * c] = static_cast<float>(ex / total);
+      ws->flat[2 * c + 1] = static_cast<float>(ey / total);
+    }
+  } else {
+    // PyTorch flattens CHW: the transpose of our (C x HW) map, read column-major.
+    ws->cols = x->transpose();
+    ws->flat = Eigen::Map<const Eigen::VectorXf>(ws->cols.data(), ws->cols.size());
+  }
   ws->fc.resize(fc_.out());
   fc_.Forward(ws->flat, ws->fc);
   ws->proj.resize(proj_in_.out());

@@ -2,7 +2,13 @@
 // action-conditioned predictor f that rolls z forward one block (B env steps) at a time.
 //
 //   encoder    image (P x P x 3, uint8) -> ImageNet-normalised -> [Conv2d -> BatchNorm -> act] x L
-//              -> flatten (CHW, as PyTorch) -> fc -> projector (Linear -> BatchNorm1d -> GELU -> Linear) -> z in R^D
+//              -> pool -> fc -> projector (Linear -> BatchNorm1d -> GELU -> Linear) -> z in R^D
+//              pool "flatten" (the default): the C x S x S map flattened in CHW order, as PyTorch;
+//              pool "spatial_softmax" (keypoints, Levine et al. 2016): per channel c, p_c = softmax of its S x S
+//              map over positions, and the expected coordinates x_c = sum p_c(i, j) u_j, y_c = sum p_c(i, j) u_i
+//              with u_k = (2k + 1) / S - 1 the cell centres in [-1, 1]; the fc reads [x_0, y_0, x_1, y_1, ...] (2C).
+//              The coordinates move continuously with what a channel tracks, so a frame with an object moved
+//              part of the way is part of the way in the features (the flattened map only changes cells).
 //   action     one block of B*A normalised actions -> Linear -> SiLU -> Linear -> e in R^E
 //   predictor  x = [z_{t-h+1}, ..., z_t, e_t] -> [Linear -> LayerNorm -> GELU] x depth -> Linear -> dz
 //              z_{t+1} = z_t + dz   (residual: the predictor learns the change)
@@ -28,6 +34,10 @@
 
 namespace prism {
 
+// What the encoder does with its last feature map before the fc (see the top of this file).
+enum class EncoderPool { kFlatten, kSpatialSoftmax };
+const char* EncoderPoolName(EncoderPool p);
+
 struct WorldModelConfig {
   int image_size = 64;  // P: square RGB input
   int embed_dim = 64;   // D
@@ -36,6 +46,7 @@ struct WorldModelConfig {
   int encoder_stride = 2;
   int encoder_padding = 1;
   Activation encoder_activation = Activation::kSilu;
+  EncoderPool encoder_pool = EncoderPool::kFlatten;  // JSON "encoder_pool"; written only when not the default
   int projector_hidden = 512;
   int action_dim = 2;     // A: env action dimension
   int action_block = 5;   // B: env steps per predictor step (frame-skip)
@@ -50,6 +61,9 @@ struct WorldModelConfig {
   static StatusOr<WorldModelConfig> FromJson(const nlohmann::json& j);
   nlohmann::json ToJson() const;
   Status Validate() const;
+  // The last conv map's side S and the fc's input width (C*S*S flattened, 2C for keypoints).
+  int EncoderMapSize() const;
+  int EncoderFeatureWidth() const;
 };
 
 // Scratch buffers for one thread's rollouts; sized on first use.

@@ -2,6 +2,7 @@
 // their parameters by name (no GEMM batching, no shared first step).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -141,8 +142,12 @@ TEST(WorldModel, BatchedRolloutMatchesANaivePerCandidateRollout) {
   std::filesystem::remove(path);
 }
 
-TEST(WorldModel, EncoderMatchesANaiveForwardPass) {
-  WorldModel wm = *WorldModel::Random(SmallConfig(), 4);
+class EncoderPools : public ::testing::TestWithParam<EncoderPool> {};
+
+TEST_P(EncoderPools, EncoderMatchesANaiveForwardPass) {
+  WorldModelConfig config = SmallConfig();
+  config.encoder_pool = GetParam();
+  WorldModel wm = *WorldModel::Random(config, 4);
   Perturb(wm.Params());
   const WorldModelConfig& c = wm.config();
   Image img(c.image_size, c.image_size);
@@ -187,6 +192,23 @@ TEST(WorldModel, EncoderMatchesANaiveForwardPass) {
     ch = out;
   }
   Eigen::VectorXd flat = Eigen::Map<Eigen::VectorXd>(fm.data(), fm.size());
+  if (c.encoder_pool == EncoderPool::kSpatialSoftmax) {
+    // Per channel: softmax over the size x size cells, then the expected cell centre (x, then y) in [-1, 1].
+    flat.resize(2 * ch);
+    for (int k = 0; k < ch; ++k) {
+      double peak = -1e300, total = 0, ex = 0, ey = 0;
+      for (int q = 0; q < size * size; ++q) peak = std::max(peak, fm[k * size * size + q]);
+      for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) {
+          const double e = std::exp(fm[(k * size + y) * size + x] - peak);
+          total += e;
+          ex += e * (-1 + (2 * x + 1.0) / size);
+          ey += e * (-1 + (2 * y + 1.0) / size);
+        }
+      flat[2 * k] = ex / total;
+      flat[2 * k + 1] = ey / total;
+    }
+  }
   Eigen::VectorXd h = p.Linear("projector.0", p.Linear("encoder.fc", flat));
   for (int i = 0; i < h.size(); ++i)
     h[i] = (h[i] - p.by_name.at("projector.1.running_mean").data[i]) /
@@ -198,6 +220,26 @@ TEST(WorldModel, EncoderMatchesANaiveForwardPass) {
 
   Image wrong(c.image_size + 1, c.image_size);
   EXPECT_FALSE(wm.Encode(wrong, &ws, &z).ok());
+}
+
+INSTANTIATE_TEST_SUITE_P(FlattenAndKeypoints, EncoderPools,
+                         ::testing::Values(EncoderPool::kFlatten, EncoderPool::kSpatialSoftmax),
+                         [](const auto& info) { return std::string(EncoderPoolName(info.param)); });
+
+TEST(WorldModel, EncoderPoolInTheConfigJson) {
+  WorldModelConfig c = SmallConfig();
+  EXPECT_FALSE(c.ToJson().contains("encoder_pool"));  // the default is not written: older files re-save as they were
+  EXPECT_EQ(c.EncoderFeatureWidth(), 6 * 4 * 4);
+  c.encoder_pool = EncoderPool::kSpatialSoftmax;
+  EXPECT_EQ(c.EncoderFeatureWidth(), 2 * 6);
+  auto back = WorldModelConfig::FromJson(c.ToJson());
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->encoder_pool, EncoderPool::kSpatialSoftmax);
+  nlohmann::json bad = c.ToJson();
+  bad["encoder_pool"] = "maxpool";
+  auto err = WorldModelConfig::FromJson(bad);
+  ASSERT_FALSE(err.ok());
+  EXPECT_NE(err.status().ToString().find("encoder_pool 'maxpool'"), std::string::npos) << err.status().ToString();
 }
 
 TEST(WorldModel, SaveLoadRoundTripIsExact) {

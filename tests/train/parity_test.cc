@@ -104,6 +104,38 @@ TEST_P(Parity, EncoderRolloutAndPriorMatchWithin1e4) {
 
 INSTANTIATE_TEST_SUITE_P(PushtAndCube, Parity, ::testing::Values(2, 5));
 
+// The keypoint encoder (encoder_pool "spatial_softmax") on a map of 8 x 8 cells, where the softmax's
+// cell order and the coordinates' (x, y) order both matter; a flipped grid or transposed map fails here.
+TEST(Parity, SpatialSoftmaxEncoderMatchesWithin1e4) {
+  torch::manual_seed(5);
+  WorldModelConfig c = Config(5);
+  c.encoder_channels = {16, 32, 48};
+  c.encoder_pool = EncoderPool::kSpatialSoftmax;
+  TorchWorldModel twm(c);
+  RandomiseBuffers(*twm);
+  twm->eval();
+  const std::string path = Temp("prism_parity_wm_keypoints.safetensors");
+  ASSERT_TRUE(ExportSafetensors(*twm, path, {{"config", c.ToJson().dump()}}).ok());
+  auto wm = WorldModel::Load(path);
+  ASSERT_TRUE(wm.ok()) << wm.status().ToString();
+  EXPECT_EQ(wm->config().encoder_pool, EncoderPool::kSpatialSoftmax);
+  EXPECT_EQ(c.EncoderMapSize(), 8);
+  torch::NoGradGuard ng;
+  for (int i = 0; i < 3; ++i) {
+    // A bright square at a different place in each image, so the keypoints differ between them.
+    torch::Tensor px = torch::randint(0, 64, {1, c.image_size, c.image_size, 3}, torch::kUInt8);
+    px.narrow(1, 8 + 16 * i, 10).narrow(2, 40 - 12 * i, 10).fill_(255);
+    torch::Tensor z = twm->Encode(TorchWorldModelImpl::Preprocess(px));
+    Image img(c.image_size, c.image_size);
+    std::memcpy(img.rgb.data(), px.data_ptr<uint8_t>(), img.rgb.size());
+    EncoderWorkspace ws;
+    Eigen::VectorXf ez;
+    ASSERT_TRUE(wm->Encode(img, &ws, &ez).ok());
+    EXPECT_LE(MaxDiff(z.view({-1}), ez.data()), 1e-4) << "keypoint encoder, image " << i;
+  }
+  std::filesystem::remove(path);
+}
+
 TEST(SigReg, SmallForGaussianLargeForCollapsedEmbeddings) {
   torch::manual_seed(0);
   const double gauss = SigReg(torch::randn({512, 32})).item<double>();
