@@ -11,7 +11,7 @@ namespace {
 
 struct ProbeArgs {
   std::string task, method = "cem", models, data, planner_json, protocol_json, task_options_json, second_opinion;
-  int k = 300, pairs = 50, readout_frames = 0;
+  int k = 300, pairs = 50, readout_frames = 0, candidates = 0;
   uint64_t seed = 0;
   bool json = false, quiet = false, compare_bf16 = false, real_history = false;
 };
@@ -36,6 +36,7 @@ int RunProbe(const ProbeArgs& a) {
   o.compare_bf16 = a.compare_bf16;
   o.readout_frames = a.readout_frames;
   o.real_history = a.real_history;
+  o.candidate_sample = a.candidates;
   const std::string data_path = a.data.empty() ? "data/" + PairSetFile(a.task, o.protocol) : a.data;
   auto data = EpisodeDataset::Open(data_path);
   if (!data.ok()) return Fail(data.status().message(), 1);
@@ -68,6 +69,7 @@ int RunProbe(const ProbeArgs& a) {
   j["planner"] = o.planner.ToJson();
   j["protocol"] = o.protocol.ToJson();
   j["real_history"] = o.real_history;
+  j["candidate_sample"] = o.candidate_sample;
   if (!a.second_opinion.empty()) j["second_opinion_model"] = a.second_opinion;
   if (a.json) {
     std::cout << j.dump(2) << "\n";
@@ -124,6 +126,16 @@ int RunProbe(const ProbeArgs& a) {
                   unit * ro.goal_error_median[c], unit * ro.expert_error_median[c], unit * ro.plan_error_median[c]);
     }
   }
+  if (!r->candidates.empty()) {
+    std::printf("  candidates     %d of the plan call's candidates per probed iteration, executed open loop; medians over pairs of\n"
+                "                 Spearman(model cost, real frame's cost), (model cost, task distance), (real frame's cost, task\n"
+                "                 distance), and the task distance after the sample's model-best / real-best / nearest candidate\n"
+                "                 over the start's\n", o.candidate_sample);
+    for (const CandidateSummary& cs : r->candidates)
+      std::printf("    iteration %3d  %6.3f  %6.3f  %6.3f   %.3f / %.3f / %.3f\n", cs.iteration, cs.rho_model_real_median,
+                  cs.rho_model_task_median, cs.rho_real_task_median, cs.task_of_model_best_ratio_median,
+                  cs.task_of_real_best_ratio_median, cs.task_min_ratio_median);
+  }
   std::printf("  %.1f s\n", r->seconds);
   return 0;
 }
@@ -159,6 +171,11 @@ void RegisterProbe(CLI::App& app) {
   cmd->add_flag("--real-history", a->real_history,
                 "give the predictor the start's real history (the frames before it in its episode, as a later plan "
                 "call sees them) instead of the start frame padded, as an episode's first plan call sees it");
+  cmd->add_option("--candidates", a->candidates,
+                  "also execute N of the plan call's candidates (evenly spaced in cost order) at its first, last and two "
+                  "middle iterations, and rank-correlate their model cost, real final frame's cost and task distance "
+                  "(0: off; at most K)")
+      ->check(CLI::Range(0, 1 << 20));
   cmd->add_flag("--json", a->json, "print JSON with per-pair records");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
   cmd->callback([a] { SetExitCode(RunProbe(*a)); });

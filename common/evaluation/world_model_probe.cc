@@ -81,6 +81,11 @@ nlohmann::json ProbePair::ToJson() const {
     j["readout_plan_error"] = readout_plan_error;
     j["readout_expert_block_error"] = readout_expert_block_error;
   }
+  if (!candidates.empty()) {
+    nlohmann::json c = nlohmann::json::array();
+    for (const CandidateCheck& x : candidates) c.push_back(x.ToJson());
+    j["candidates"] = c;
+  }
   if (second_cost_expert) {
     j["second_cost_expert"] = *second_cost_expert;
     j["second_cost_plan"] = *second_cost_plan;
@@ -209,6 +214,36 @@ std::vector<ProbeBin> BinByStartDistance(const std::vector<ProbePair>& pairs, in
   return out;
 }
 
+namespace {
+nlohmann::json OptionalJson(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+}  // namespace
+
+nlohmann::json CandidateCheck::ToJson() const {
+  return {{"iteration", iteration},
+          {"candidates", candidates},
+          {"rho_model_real", OptionalJson(rho_model_real)},
+          {"rho_model_task", OptionalJson(rho_model_task)},
+          {"rho_real_task", OptionalJson(rho_real_task)},
+          {"task_of_model_best", task_of_model_best},
+          {"task_of_real_best", task_of_real_best},
+          {"task_min", task_min},
+          {"task_median", task_median}};
+}
+
+nlohmann::json CandidateSummary::ToJson() const {
+  return {{"iteration", iteration},
+          {"pairs", pairs},
+          {"rho_model_real_median", rho_model_real_median},
+          {"rho_model_real_defined", rho_model_real_defined},
+          {"rho_model_task_median", rho_model_task_median},
+          {"rho_model_task_defined", rho_model_task_defined},
+          {"rho_real_task_median", rho_real_task_median},
+          {"rho_real_task_defined", rho_real_task_defined},
+          {"task_of_model_best_ratio_median", task_of_model_best_ratio_median},
+          {"task_of_real_best_ratio_median", task_of_real_best_ratio_median},
+          {"task_min_ratio_median", task_min_ratio_median}};
+}
+
 nlohmann::json ProbeResult::ToJson() const {
   nlohmann::json p = nlohmann::json::array();
   for (const auto& x : pairs) p.push_back(x.ToJson());
@@ -238,6 +273,11 @@ nlohmann::json ProbeResult::ToJson() const {
   if (bf16) j["bf16"] = bf16->ToJson();
   if (second_opinion) j["second_opinion"] = second_opinion->ToJson();
   if (readout) j["readout"] = readout->ToJson();
+  if (!candidates.empty()) {
+    nlohmann::json c = nlohmann::json::array();
+    for (const CandidateSummary& x : candidates) c.push_back(x.ToJson());
+    j["candidates"] = c;
+  }
   return j;
 }
 
@@ -305,6 +345,9 @@ StatusOr<StateReadout> FitProbeReadout(const ProbeOptions& o, const EpisodeDatas
 StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDataset& data, const ModelBundle& models) {
   PRISM_RETURN_IF_ERROR(o.planner.Validate());
   if (o.pairs < 1) return InvalidArgument("probe: pairs must be >= 1");
+  if (o.candidate_sample < 0 || o.candidate_sample > o.planner.samples)
+    return InvalidArgument("probe: candidate_sample " + std::to_string(o.candidate_sample) + " must lie in [0, K = " +
+                           std::to_string(o.planner.samples) + "]");
   if (MethodIsOracle(o.method) || MethodUsesDiffusionPolicy(o.method))
     return InvalidArgument("probe: " + std::string(MethodName(o.method)) + " makes no plan call over a world model to probe");
   if (!models.world_model) return FailedPrecondition("probe: needs a world model (--models DIR)");
@@ -378,6 +421,56 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     PRISM_RETURN_IF_ERROR(task->SetState(s));
     PRISM_RETURN_IF_ERROR(task->Render(c.image_size, &img));
     return wm.Encode(img, &enc, out);
+  };
+
+  // ProbeOptions::candidate_sample: the sampled candidates of up to four of the plan call's iterations, each executed
+  // open loop from the start state and scored three ways (world_model_probe.h).
+  auto check_candidates = [&](const PlanTrace& trace, const StartGoal& sg, const TaskState& goal,
+                              std::vector<CandidateCheck>* out) -> Status {
+    const int iters = static_cast<int>(trace.candidates.size());
+    std::vector<int> probed;
+    for (int q = 0; q < 4 && iters > 0; ++q) {
+      const int it = (q * (iters - 1)) / 3;
+      if (probed.empty() || probed.back() != it) probed.push_back(it);
+    }
+    Eigen::MatrixXf raw_c(a, steps);
+    for (int it : probed) {
+      const Eigen::VectorXf& costs = trace.costs[static_cast<size_t>(it)];
+      const Eigen::MatrixXf& cands = trace.candidates[static_cast<size_t>(it)];
+      const int k = static_cast<int>(costs.size()), n = o.candidate_sample;
+      std::vector<int> order(static_cast<size_t>(k));
+      for (int j = 0; j < k; ++j) order[static_cast<size_t>(j)] = j;
+      std::stable_sort(order.begin(), order.end(), [&](int x, int y) { return costs(x) < costs(y); });
+      std::vector<double> model, real, dist;
+      for (int q = 0; q < n; ++q) {
+        const int j = order[static_cast<size_t>(n == 1 ? 0 : (static_cast<int64_t>(q) * (k - 1)) / (n - 1))];
+        raw_c = Eigen::Map<const Eigen::MatrixXf>(cands.col(j).data(), a, steps);
+        scaler->Inverse(raw_c.data(), steps);
+        PRISM_RETURN_IF_ERROR(task->SetState(data.SimState(sg.start_row)));
+        double distance = 0;
+        ExecuteOpenLoop(*task, raw_c, goal, &distance);
+        PRISM_RETURN_IF_ERROR(task->Render(c.image_size, &img));
+        PRISM_RETURN_IF_ERROR(wm.Encode(img, &enc, &z));
+        model.push_back(costs(j));
+        real.push_back((z - z_goal).squaredNorm());
+        dist.push_back(distance);
+      }
+      CandidateCheck cc;
+      cc.iteration = it;
+      cc.candidates = n;
+      cc.rho_model_real = SpearmanCorrelation(model, real);
+      cc.rho_model_task = SpearmanCorrelation(model, dist);
+      cc.rho_real_task = SpearmanCorrelation(real, dist);
+      const auto argmin = [](const std::vector<double>& v) {
+        return static_cast<size_t>(std::min_element(v.begin(), v.end()) - v.begin());
+      };
+      cc.task_of_model_best = dist[argmin(model)];
+      cc.task_of_real_best = dist[argmin(real)];
+      cc.task_min = *std::min_element(dist.begin(), dist.end());
+      cc.task_median = Median(dist);
+      out->push_back(cc);
+    }
+    return Status::Ok();
   };
 
   ProbeResult r;
@@ -494,8 +587,11 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     PlanCallStats ps;
     PlanTrace trace;
     PRISM_RETURN_IF_ERROR(planner->Plan(history, z_goal, DeriveKey({o.seed, static_cast<uint64_t>(i)}), &plan, &ps,
-                                        nullptr, o.compare_bf16 ? &trace : nullptr));
-    for (size_t j = 0; j < trace.candidates.size(); ++j) {  // empty unless compare_bf16
+                                        nullptr, o.compare_bf16 || o.candidate_sample > 0 ? &trace : nullptr));
+    if (o.candidate_sample > 0)
+      PRISM_RETURN_IF_ERROR(check_candidates(trace, sg, goal, &p.candidates).WithContext("candidates of pair " +
+                                                                                         std::to_string(i)));
+    for (size_t j = 0; o.compare_bf16 && j < trace.candidates.size(); ++j) {
       wm.Rollout(history, trace.candidates[j], &roll, &final_z, Precision::kBf16);
       const Eigen::VectorXf low = (final_z.colwise() - z_goal).colwise().squaredNorm().transpose();
       const Eigen::VectorXf& ref = trace.costs[j];
@@ -615,6 +711,36 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     r.expert_block_cost_ratio_median.push_back(real.empty() ? 0.0 : Median(real));
     r.expert_block_cost_predicted_ratio_median.push_back(predicted.empty() ? 0.0 : Median(predicted));
     r.expert_block_object_distance_ratio_median.push_back(object.empty() ? 0.0 : Median(object));
+  }
+  if (o.candidate_sample > 0 && !r.pairs.empty()) {
+    for (size_t q = 0; q < r.pairs[0].candidates.size(); ++q) {
+      CandidateSummary cs;
+      cs.iteration = r.pairs[0].candidates[q].iteration;
+      std::vector<double> mr, mt, rt, mb, rb, mn;
+      for (const ProbePair& p : r.pairs) {
+        if (q >= p.candidates.size()) continue;
+        const CandidateCheck& cc = p.candidates[q];
+        ++cs.pairs;
+        if (cc.rho_model_real) mr.push_back(*cc.rho_model_real);
+        if (cc.rho_model_task) mt.push_back(*cc.rho_model_task);
+        if (cc.rho_real_task) rt.push_back(*cc.rho_real_task);
+        if (p.start_distance > 0) {
+          mb.push_back(cc.task_of_model_best / p.start_distance);
+          rb.push_back(cc.task_of_real_best / p.start_distance);
+          mn.push_back(cc.task_min / p.start_distance);
+        }
+      }
+      cs.rho_model_real_defined = static_cast<int>(mr.size());
+      cs.rho_model_task_defined = static_cast<int>(mt.size());
+      cs.rho_real_task_defined = static_cast<int>(rt.size());
+      cs.rho_model_real_median = mr.empty() ? 0.0 : Median(mr);
+      cs.rho_model_task_median = mt.empty() ? 0.0 : Median(mt);
+      cs.rho_real_task_median = rt.empty() ? 0.0 : Median(rt);
+      cs.task_of_model_best_ratio_median = mb.empty() ? 0.0 : Median(mb);
+      cs.task_of_real_best_ratio_median = rb.empty() ? 0.0 : Median(rb);
+      cs.task_min_ratio_median = mn.empty() ? 0.0 : Median(mn);
+      r.candidates.push_back(cs);
+    }
   }
   r.plan_farther_than_start = farther / n;
   r.expert_success_rate = expert_ok / n;

@@ -30,6 +30,13 @@
 // frames of the data set, decodes the goal frame's embedding (the read-out's floor), the
 // expert rollout's predicted final embedding (against the goal's state) and the plan's
 // (against the state the plan really reaches), column by column.
+// With ProbeOptions::candidate_sample, the plan call's own candidates off the expert's path: at its first, last and
+// two evenly spaced middle iterations, N of the iteration's K candidates (evenly spaced in its cost order, the
+// cheapest first) are executed open loop from the start state, and their three scores compared per pair and
+// iteration by Spearman's rho: the model's cost (what the planner ranks by), the real final frame's cost
+// ||h(reached) - z_g||^2 (what `oracle_cem --oracle-cost embedding` ranks by) and the task's Distance (what success
+// is judged by). rho(model, real) is the predictor's accuracy where the planner searches; rho(model, task) against
+// rho(real, task) says which of the two landscapes guides the search better toward the goal.
 // One plan call per pair (the evaluation makes two).
 #pragma once
 
@@ -78,6 +85,30 @@ struct ProbeOptions {
   // the start frame in every slot, as an episode's first plan call sees it (the default). The plan call and both
   // rollouts use it: how much of the error is what one frame cannot show (the agent's velocity, say)?
   bool real_history = false;
+  // Execute this many of the plan call's candidates at each of up to four iterations (above; ProbePair::candidates,
+  // ProbeResult::candidates). 0: not run. Each costs one open-loop execution, render and encode.
+  int candidate_sample = 0;
+};
+
+// One iteration's sampled candidates of one pair's plan call (ProbeOptions::candidate_sample). A rho is absent
+// where a score is constant over the sample (e.g. a Distance no candidate changes).
+struct CandidateCheck {
+  int iteration = 0, candidates = 0;
+  std::optional<double> rho_model_real, rho_model_task, rho_real_task;
+  // The task's Distance after the sampled candidate the model ranks first, after the one the real frame's cost
+  // ranks first, and the sample's lowest and median Distance.
+  double task_of_model_best = 0, task_of_real_best = 0, task_min = 0, task_median = 0;
+  nlohmann::json ToJson() const;
+};
+
+// Per probed iteration over all pairs: the medians of the defined rhos (and how many were defined), and the mean of
+// each "best" Distance over the start's.
+struct CandidateSummary {
+  int iteration = 0, pairs = 0;
+  int rho_model_real_defined = 0, rho_model_task_defined = 0, rho_real_task_defined = 0;
+  double rho_model_real_median = 0, rho_model_task_median = 0, rho_real_task_median = 0;
+  double task_of_model_best_ratio_median = 0, task_of_real_best_ratio_median = 0, task_min_ratio_median = 0;
+  nlohmann::json ToJson() const;
 };
 
 // How bf16 rollouts rank the plan call's candidates against the planner's own precision, over every
@@ -130,6 +161,7 @@ struct ProbePair {
   // Per block b = 1..H, the read-out of the expert rollout's prediction against the data set's stored state of frame
   // start + b B (the ObservationState recorded at collection, which SetState of its simulator state reproduces).
   std::vector<std::vector<double>> readout_expert_block_error;
+  std::vector<CandidateCheck> candidates;  // with ProbeOptions::candidate_sample, one per probed iteration
   nlohmann::json ToJson() const;
 };
 
@@ -213,6 +245,8 @@ struct ProbeResult {
   std::optional<PrecisionAgreement> bf16;  // with ProbeOptions::compare_bf16
   std::optional<SecondOpinion> second_opinion;  // with ProbeOptions::second_opinion
   std::optional<StateReadoutReport> readout;    // with ProbeOptions::readout_frames
+  // With ProbeOptions::candidate_sample, one per probed iteration; the Distance ratios are over start_distance.
+  std::vector<CandidateSummary> candidates;
   double seconds = 0;
   nlohmann::json ToJson() const;
 };

@@ -58,6 +58,30 @@ for k in ["expert_block_cost_ratio_median", "expert_block_cost_predicted_ratio_m
     assert len(p[k]) == 5 and all(v >= 0 for v in p[k]), (k, p[k])
 assert p["expert_block_cost_ratio_median"][-1] == 0 and p["expert_block_object_distance_ratio_median"][-1] == 0
 '
+# --candidates: the plan call's sampled candidates at its probed iterations (2 iterations: the first and the last),
+# each scored by the model, by its real final frame and by the task; the nearest of the sample bounds the others.
+$prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 6 --K 16 \
+  --planner '{"iterations": 2}' --candidates 8 --quiet --json | python3 -c '
+import json, statistics, sys
+p = json.load(sys.stdin)
+assert p["candidate_sample"] == 8
+assert [c["iteration"] for c in p["candidates"]] == [0, 1], p["candidates"]
+for x in p["pairs"]:
+    assert [c["iteration"] for c in x["candidates"]] == [0, 1]
+    for c in x["candidates"]:
+        assert c["candidates"] == 8
+        for k in ["rho_model_real", "rho_model_task", "rho_real_task"]:
+            assert c[k] is None or -1 <= c[k] <= 1, (k, c)
+        assert 0 <= c["task_min"] <= min(c["task_of_model_best"], c["task_of_real_best"], c["task_median"]), c
+# The shipped model ranks its own candidates much as their real frames do.
+rho = [c["rho_model_real"] for x in p["pairs"] for c in x["candidates"] if c["rho_model_real"] is not None]
+assert len(rho) >= 6 and statistics.median(rho) > 0, rho
+'
+if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 1 --K 8 \
+    --candidates 9 --quiet 2>&1); then
+  echo "probe --candidates > K accepted"; exit 1
+fi
+echo "$err" | grep -q "candidate_sample 9 must lie in \[0, K = 8\]" || { echo "unexpected error: $err"; exit 1; }
 # --second-opinion with the same file: the second model's costs are the first's (to the rounding of the plan's trip
 # through the action scaler and back), so it is fooled wherever the first is.
 $prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 6 --K 16 \
