@@ -10,7 +10,8 @@ namespace prism::cli {
 namespace {
 
 struct ProbeArgs {
-  std::string task, method = "cem", models, data, planner_json, protocol_json, task_options_json, second_opinion;
+  std::string task, method = "cem", models, data, planner_json, protocol_json, task_options_json, second_opinion,
+      candidates_out;
   int k = 300, pairs = 50, readout_frames = 0, candidates = 0;
   uint64_t seed = 0;
   bool json = false, quiet = false, compare_bf16 = false, real_history = false;
@@ -37,6 +38,7 @@ int RunProbe(const ProbeArgs& a) {
   o.readout_frames = a.readout_frames;
   o.real_history = a.real_history;
   o.candidate_sample = a.candidates;
+  o.candidates_out = a.candidates_out;
   const std::string data_path = a.data.empty() ? "data/" + PairSetFile(a.task, o.protocol) : a.data;
   auto data = EpisodeDataset::Open(data_path);
   if (!data.ok()) return Fail(data.status().message(), 1);
@@ -70,6 +72,7 @@ int RunProbe(const ProbeArgs& a) {
   j["protocol"] = o.protocol.ToJson();
   j["real_history"] = o.real_history;
   j["candidate_sample"] = o.candidate_sample;
+  if (!o.candidates_out.empty()) j["candidates_out"] = o.candidates_out;
   if (!a.second_opinion.empty()) j["second_opinion_model"] = a.second_opinion;
   if (a.json) {
     std::cout << j.dump(2) << "\n";
@@ -176,6 +179,9 @@ void RegisterProbe(CLI::App& app) {
                   "middle iterations, and rank-correlate their model cost, real final frame's cost and task distance "
                   "(0: off; at most K)")
       ->check(CLI::Range(0, 1 << 20));
+  cmd->add_option("--candidates-out", a->candidates_out,
+                  "with --candidates: also write every executed candidate as a 26-frame episode (start frame, then each "
+                  "step) to this .h5 (kind \"candidates\"; training data for a predictor: the sequences the search visits)");
   cmd->add_flag("--json", a->json, "print JSON with per-pair records");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
   cmd->callback([a] { SetExitCode(RunProbe(*a)); });

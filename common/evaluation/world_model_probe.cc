@@ -10,6 +10,7 @@
 #include "common/planning/elites.h"
 #include "common/policy/latent_policy.h"
 #include "common/stats/stats.h"
+#include "common/util/build_commit.h"
 #include "common/util/progress.h"
 #include "common/util/random.h"
 
@@ -345,6 +346,8 @@ StatusOr<StateReadout> FitProbeReadout(const ProbeOptions& o, const EpisodeDatas
 StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDataset& data, const ModelBundle& models) {
   PRISM_RETURN_IF_ERROR(o.planner.Validate());
   if (o.pairs < 1) return InvalidArgument("probe: pairs must be >= 1");
+  if (!o.candidates_out.empty() && o.candidate_sample < 1)
+    return InvalidArgument("probe: candidates_out needs candidate_sample >= 1 (the candidates it writes)");
   if (o.candidate_sample < 0 || o.candidate_sample > o.planner.samples)
     return InvalidArgument("probe: candidate_sample " + std::to_string(o.candidate_sample) + " must lie in [0, K = " +
                            std::to_string(o.planner.samples) + "]");
@@ -423,6 +426,15 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     return wm.Encode(img, &enc, out);
   };
 
+  std::unique_ptr<EpisodeWriter> candidate_writer;
+  int64_t candidate_successes = 0;
+  if (!o.candidates_out.empty()) {
+    task->Reset(0);
+    PRISM_ASSIGN_OR_RETURN(candidate_writer,
+                           EpisodeWriter::Create(o.candidates_out, data.image_size(), task->action_dim(),
+                                                 static_cast<int>(task->ObservationState().size()),
+                                                 static_cast<int>(task->GetState().size())));
+  }
   // ProbeOptions::candidate_sample: the sampled candidates of up to four of the plan call's iterations, each executed
   // open loop from the start state and scored three ways (world_model_probe.h).
   auto check_candidates = [&](const PlanTrace& trace, const StartGoal& sg, const TaskState& goal,
@@ -434,6 +446,21 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
       if (probed.empty() || probed.back() != it) probed.push_back(it);
     }
     Eigen::MatrixXf raw_c(a, steps);
+    Episode rec;
+    Image frame;
+    // The current state as the next frame of `rec`, after `action` (null: the first frame, its action NaN until set).
+    auto record = [&](const float* action) -> Status {
+      if (action) std::copy_n(action, a, rec.actions.end() - a);  // the previous frame's action
+      PRISM_RETURN_IF_ERROR(task->Render(data.image_size(), &frame));
+      rec.pixels.insert(rec.pixels.end(), frame.rgb.begin(), frame.rgb.end());
+      const std::vector<float> st = task->ObservationState();
+      rec.states.insert(rec.states.end(), st.begin(), st.end());
+      const TaskState sim = task->GetState();
+      rec.sim_states.insert(rec.sim_states.end(), sim.begin(), sim.end());
+      rec.actions.insert(rec.actions.end(), a, NAN);
+      ++rec.frames;
+      return Status::Ok();
+    };
     for (int it : probed) {
       const Eigen::VectorXf& costs = trace.costs[static_cast<size_t>(it)];
       const Eigen::MatrixXf& cands = trace.candidates[static_cast<size_t>(it)];
@@ -448,7 +475,23 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
         scaler->Inverse(raw_c.data(), steps);
         PRISM_RETURN_IF_ERROR(task->SetState(data.SimState(sg.start_row)));
         double distance = 0;
-        ExecuteOpenLoop(*task, raw_c, goal, &distance);
+        if (candidate_writer) {
+          rec = Episode();
+          rec.image_size = data.image_size();
+          PRISM_RETURN_IF_ERROR(record(nullptr));
+          bool success = false;
+          for (int t = 0; t < steps; ++t) {
+            task->Step(raw_c.col(t).data());
+            success = success || task->IsSuccess(goal);
+            PRISM_RETURN_IF_ERROR(record(raw_c.col(t).data()));
+          }
+          distance = task->Distance(goal);
+          rec.expert_success = success;
+          PRISM_RETURN_IF_ERROR(candidate_writer->Append(rec));
+          candidate_successes += success;
+        } else {
+          ExecuteOpenLoop(*task, raw_c, goal, &distance);
+        }
         PRISM_RETURN_IF_ERROR(task->Render(c.image_size, &img));
         PRISM_RETURN_IF_ERROR(wm.Encode(img, &enc, &z));
         model.push_back(costs(j));
@@ -741,6 +784,26 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
       cs.task_min_ratio_median = mn.empty() ? 0.0 : Median(mn);
       r.candidates.push_back(cs);
     }
+  }
+  if (candidate_writer) {
+    const int64_t written = candidate_writer->episodes();
+    nlohmann::json attrs = {{"task", o.task},
+                            {"seed", static_cast<int64_t>(o.seed)},
+                            {"kind", "candidates"},
+                            {"source", data.path()},
+                            {"source_seed", data.attributes().value("seed", nlohmann::json(nullptr))},
+                            {"method", std::string(MethodName(o.method))},
+                            {"K", o.planner.samples},
+                            {"planner", o.planner.ToJson()},
+                            {"protocol", o.protocol.ToJson()},
+                            {"pairs", o.pairs},
+                            {"candidate_sample", o.candidate_sample},
+                            {"expert_success_rate", written ? static_cast<double>(candidate_successes) / written : 0.0},
+                            {"action_dim", task->action_dim()},
+                            {"task_options", task->options()},
+                            {"render_style", task->render_style()},
+                            {"git_commit", prism::BuildCommit()}};
+    PRISM_RETURN_IF_ERROR(candidate_writer->Finish(attrs));
   }
   r.plan_farther_than_start = farther / n;
   r.expert_success_rate = expert_ok / n;

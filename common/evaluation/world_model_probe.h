@@ -88,6 +88,12 @@ struct ProbeOptions {
   // Execute this many of the plan call's candidates at each of up to four iterations (above; ProbePair::candidates,
   // ProbeResult::candidates). 0: not run. Each costs one open-loop execution, render and encode.
   int candidate_sample = 0;
+  // With candidate_sample: also write every executed candidate as an episode of 1 + H*B frames (the start frame, then
+  // each step's action and frame, rendered at the data set's image size) to this prism-episodes-v1 file, "kind"
+  // "candidates", an episode's expert_success the candidate's latched success: the sequences a plan call searches,
+  // as training data for a predictor (each holds exactly one stage-2 window, from the start with a padded history, as
+  // the plan call saw it). Written as <path>.tmp and renamed when complete. Empty: not written.
+  std::string candidates_out;
 };
 
 // One iteration's sampled candidates of one pair's plan call (ProbeOptions::candidate_sample). A rho is absent

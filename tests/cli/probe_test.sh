@@ -77,6 +77,26 @@ for x in p["pairs"]:
 rho = [c["rho_model_real"] for x in p["pairs"] for c in x["candidates"] if c["rho_model_real"] is not None]
 assert len(rho) >= 6 and statistics.median(rho) > 0, rho
 '
+# --candidates-out: every executed candidate as a 26-frame episode (6 pairs x 2 iterations x 8); probing that file
+# replays each stored candidate's actions from its stored first state and must land on its stored last frame.
+$prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 6 --K 16 \
+  --planner '{"iterations": 2}' --candidates 8 --candidates-out "$tmp/cand.h5" --quiet --json > /dev/null
+$prism data-info --data "$tmp/cand.h5" --json | python3 -c '
+import json, sys
+d = json.load(sys.stdin)
+assert d["episodes"] == 96 and d["frames"] == 96 * 26 and d["min_episode_length"] == 26, d
+assert d["attributes"]["kind"] == "candidates" and d["attributes"]["candidate_sample"] == 8, d["attributes"]
+'
+$prism probe --task pusht --models "$root/models/pusht" --data "$tmp/cand.h5" --pairs 5 --K 8 \
+  --planner '{"iterations": 1}' --quiet --json | python3 -c '
+import json, sys
+p = json.load(sys.stdin)
+assert all(x["expert_distance"] < 1e-6 for x in p["pairs"]), [x["expert_distance"] for x in p["pairs"]]
+'
+if $prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 1 --K 8 \
+    --candidates-out "$tmp/none.h5" --quiet > /dev/null 2>&1; then
+  echo "probe --candidates-out without --candidates accepted"; exit 1
+fi
 if err=$($prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 1 --K 8 \
     --candidates 9 --quiet 2>&1); then
   echo "probe --candidates > K accepted"; exit 1
