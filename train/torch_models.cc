@@ -19,16 +19,16 @@ torch::Tensor Activate(Activation a, const torch::Tensor& x) {
 EncoderImpl::EncoderImpl(const WorldModelConfig& c) : activation(c.encoder_activation), pool(c.encoder_pool) {
   convs = register_module("convs", nn::ModuleList());
   bns = register_module("bns", nn::ModuleList());
-  int in = 3, size = c.image_size;
+  int in = 3;
   for (int ch : c.encoder_channels) {
     convs->push_back(nn::Conv2d(nn::Conv2dOptions(in, ch, c.encoder_kernel).stride(c.encoder_stride).padding(c.encoder_padding)));
     bns->push_back(nn::BatchNorm2d(ch));
-    size = (size + 2 * c.encoder_padding - c.encoder_kernel) / c.encoder_stride + 1;
     in = ch;
   }
   fc = register_module("fc", nn::Linear(c.EncoderFeatureWidth(), c.embed_dim));
   if (pool == EncoderPool::kSpatialSoftmax) {
     // u_k = (2k + 1) / S - 1; row i*S + j of the grid is cell (i, j): [u_j, u_i] (x, then y).
+    const int size = c.EncoderMapSize();
     torch::Tensor u = (torch::arange(size, torch::kFloat32) * 2 + 1) / size - 1;
     grid = torch::stack({u.repeat({size}), u.repeat_interleave(size)}, 1);
   }

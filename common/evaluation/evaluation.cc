@@ -14,6 +14,20 @@
 
 namespace prism {
 
+Status AppendFrame(Task& task, int image_size, const float* action, Episode* episode, Image* scratch) {
+  PRISM_RETURN_IF_ERROR(task.Render(image_size, scratch));
+  episode->pixels.insert(episode->pixels.end(), scratch->rgb.begin(), scratch->rgb.end());
+  const std::vector<float> s = task.ObservationState();
+  episode->states.insert(episode->states.end(), s.begin(), s.end());
+  const TaskState sim = task.GetState();
+  episode->sim_states.insert(episode->sim_states.end(), sim.begin(), sim.end());
+  const int a = task.action_dim();
+  if (action) episode->actions.insert(episode->actions.end(), action, action + a);
+  else episode->actions.insert(episode->actions.end(), a, NAN);
+  ++episode->frames;
+  return Status::Ok();
+}
+
 Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const StartGoal& sg,
                   const EvalProtocol& protocol, uint64_t episode_key, EpisodeRecord* out, Episode* recording) {
   out->start_row = sg.start_row;
@@ -40,19 +54,7 @@ Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const 
   Eigen::MatrixXf actions;
   Eigen::Index next = 0;
   Image obs, frame;
-  const int a = task.action_dim();
-  auto record = [&](const float* action) -> Status {
-    PRISM_RETURN_IF_ERROR(task.Render(data.image_size(), &frame));
-    recording->pixels.insert(recording->pixels.end(), frame.rgb.begin(), frame.rgb.end());
-    const std::vector<float> s = task.ObservationState();
-    recording->states.insert(recording->states.end(), s.begin(), s.end());
-    const TaskState sim = task.GetState();
-    recording->sim_states.insert(recording->sim_states.end(), sim.begin(), sim.end());
-    if (action) recording->actions.insert(recording->actions.end(), action, action + a);
-    else recording->actions.insert(recording->actions.end(), a, NAN);
-    ++recording->frames;
-    return Status::Ok();
-  };
+  auto record = [&](const float* action) { return AppendFrame(task, data.image_size(), action, recording, &frame); };
   if (recording) {
     *recording = Episode();
     recording->image_size = data.image_size();

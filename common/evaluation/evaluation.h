@@ -33,6 +33,11 @@ namespace prism {
 // One evaluated episode (common/contract/episode_record.h: the form workers report and the server stores).
 using contract::EpisodeRecord;
 
+// Appends the task's current state to `episode` as its next frame: the frame rendered at `image_size` (into
+// `scratch`), the observation and simulator states, and `action` (A raw values, the one taken from this frame; null
+// for none, stored as NaN, as an episode's last frame).
+Status AppendFrame(Task& task, int image_size, const float* action, Episode* episode, Image* scratch);
+
 // With `recording`, every executed step is also stored as a dataset episode (the
 // frame rendered at data.image_size(), the raw action, the observation and simulator
 // states; the final frame's action NaN), for training on what a planner really did.

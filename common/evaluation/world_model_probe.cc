@@ -17,12 +17,21 @@
 namespace prism {
 namespace {
 
-// Executes `steps` env actions (A x steps, raw) from the current state; success is latched.
-bool ExecuteOpenLoop(Task& task, const Eigen::MatrixXf& actions, const TaskState& goal, double* distance) {
+// Executes `steps` env actions (A x steps, raw) from the current state; success is latched. With `recording`, the
+// states before and after every step are appended to it as frames at `image_size` (AppendFrame), its
+// expert_success the latched success.
+StatusOr<bool> ExecuteOpenLoop(Task& task, const Eigen::MatrixXf& actions, const TaskState& goal, double* distance,
+                               Episode* recording = nullptr, int image_size = 0) {
   bool success = false;
+  Image frame;
   for (Eigen::Index t = 0; t < actions.cols(); ++t) {
+    if (recording) PRISM_RETURN_IF_ERROR(AppendFrame(task, image_size, actions.col(t).data(), recording, &frame));
     task.Step(actions.col(t).data());
     success = success || task.IsSuccess(goal);
+  }
+  if (recording) {
+    PRISM_RETURN_IF_ERROR(AppendFrame(task, image_size, nullptr, recording, &frame));
+    recording->expert_success = success;
   }
   *distance = task.Distance(goal);
   return success;
@@ -447,20 +456,6 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     }
     Eigen::MatrixXf raw_c(a, steps);
     Episode rec;
-    Image frame;
-    // The current state as the next frame of `rec`, after `action` (null: the first frame, its action NaN until set).
-    auto record = [&](const float* action) -> Status {
-      if (action) std::copy_n(action, a, rec.actions.end() - a);  // the previous frame's action
-      PRISM_RETURN_IF_ERROR(task->Render(data.image_size(), &frame));
-      rec.pixels.insert(rec.pixels.end(), frame.rgb.begin(), frame.rgb.end());
-      const std::vector<float> st = task->ObservationState();
-      rec.states.insert(rec.states.end(), st.begin(), st.end());
-      const TaskState sim = task->GetState();
-      rec.sim_states.insert(rec.sim_states.end(), sim.begin(), sim.end());
-      rec.actions.insert(rec.actions.end(), a, NAN);
-      ++rec.frames;
-      return Status::Ok();
-    };
     for (int it : probed) {
       const Eigen::VectorXf& costs = trace.costs[static_cast<size_t>(it)];
       const Eigen::MatrixXf& cands = trace.candidates[static_cast<size_t>(it)];
@@ -475,22 +470,13 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
         scaler->Inverse(raw_c.data(), steps);
         PRISM_RETURN_IF_ERROR(task->SetState(data.SimState(sg.start_row)));
         double distance = 0;
+        rec = Episode();
+        rec.image_size = data.image_size();
+        PRISM_ASSIGN_OR_RETURN(const bool success, ExecuteOpenLoop(*task, raw_c, goal, &distance,
+                                                                   candidate_writer ? &rec : nullptr, rec.image_size));
         if (candidate_writer) {
-          rec = Episode();
-          rec.image_size = data.image_size();
-          PRISM_RETURN_IF_ERROR(record(nullptr));
-          bool success = false;
-          for (int t = 0; t < steps; ++t) {
-            task->Step(raw_c.col(t).data());
-            success = success || task->IsSuccess(goal);
-            PRISM_RETURN_IF_ERROR(record(raw_c.col(t).data()));
-          }
-          distance = task->Distance(goal);
-          rec.expert_success = success;
           PRISM_RETURN_IF_ERROR(candidate_writer->Append(rec));
           candidate_successes += success;
-        } else {
-          ExecuteOpenLoop(*task, raw_c, goal, &distance);
         }
         PRISM_RETURN_IF_ERROR(task->Render(c.image_size, &img));
         PRISM_RETURN_IF_ERROR(wm.Encode(img, &enc, &z));
@@ -623,7 +609,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
       p.mean_cost_expert = cm;
     }
     PRISM_RETURN_IF_ERROR(task->SetState(data.SimState(sg.start_row)));
-    p.expert_success = ExecuteOpenLoop(*task, expert, goal, &p.expert_distance);
+    PRISM_ASSIGN_OR_RETURN(p.expert_success, ExecuteOpenLoop(*task, expert, goal, &p.expert_distance));
     action_stats(expert, &p.expert_action_abs_mean, &p.expert_at_bound);
 
     // One plan call, executed open loop.
@@ -662,7 +648,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     }
     PRISM_RETURN_IF_ERROR(task->SetState(data.SimState(sg.start_row)));
     p.start_distance = task->Distance(goal);
-    p.plan_success = ExecuteOpenLoop(*task, raw, goal, &p.plan_distance);
+    PRISM_ASSIGN_OR_RETURN(p.plan_success, ExecuteOpenLoop(*task, raw, goal, &p.plan_distance));
     if (readout) p.readout_plan_error = readout_error(plan_final, ObservationVector(*task));
     action_stats(raw, &p.plan_action_abs_mean, &p.plan_at_bound);
     PRISM_RETURN_IF_ERROR(task->Render(c.image_size, &img));
@@ -776,12 +762,12 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
       cs.rho_model_real_defined = static_cast<int>(mr.size());
       cs.rho_model_task_defined = static_cast<int>(mt.size());
       cs.rho_real_task_defined = static_cast<int>(rt.size());
-      cs.rho_model_real_median = mr.empty() ? 0.0 : Median(mr);
-      cs.rho_model_task_median = mt.empty() ? 0.0 : Median(mt);
-      cs.rho_real_task_median = rt.empty() ? 0.0 : Median(rt);
-      cs.task_of_model_best_ratio_median = mb.empty() ? 0.0 : Median(mb);
-      cs.task_of_real_best_ratio_median = rb.empty() ? 0.0 : Median(rb);
-      cs.task_min_ratio_median = mn.empty() ? 0.0 : Median(mn);
+      cs.rho_model_real_median = Median(mr);  // Median is 0 for an empty list
+      cs.rho_model_task_median = Median(mt);
+      cs.rho_real_task_median = Median(rt);
+      cs.task_of_model_best_ratio_median = Median(mb);
+      cs.task_of_real_best_ratio_median = Median(rb);
+      cs.task_min_ratio_median = Median(mn);
       r.candidates.push_back(cs);
     }
   }

@@ -6,6 +6,7 @@
 #include <torch/torch.h>
 
 #include <filesystem>
+#include <limits>
 
 #include "common/nn/prior_head.h"
 #include "common/nn/world_model.h"
@@ -41,6 +42,19 @@ double MaxDiff(const torch::Tensor& t, const float* data) {
   return (c - torch::from_blob(const_cast<float*>(data), c.sizes(), torch::kFloat32)).abs().max().item<double>();
 }
 
+// max |z_torch - z_eigen| of one image through both encoders.
+double EncoderDiff(TorchWorldModel& twm, const WorldModel& wm, const torch::Tensor& px) {
+  const int p = wm.config().image_size;
+  torch::Tensor z = twm->Encode(TorchWorldModelImpl::Preprocess(px));
+  Image img(p, p);
+  std::memcpy(img.rgb.data(), px.data_ptr<uint8_t>(), img.rgb.size());
+  EncoderWorkspace ws;
+  Eigen::VectorXf ez;
+  const Status st = wm.Encode(img, &ws, &ez);
+  EXPECT_TRUE(st.ok()) << st.ToString();
+  return st.ok() ? MaxDiff(z.view({-1}), ez.data()) : std::numeric_limits<double>::infinity();
+}
+
 class Parity : public ::testing::TestWithParam<int> {};
 
 TEST_P(Parity, EncoderRolloutAndPriorMatchWithin1e4) {
@@ -58,13 +72,7 @@ TEST_P(Parity, EncoderRolloutAndPriorMatchWithin1e4) {
   torch::NoGradGuard ng;
   for (int i = 0; i < 2; ++i) {
     torch::Tensor px = torch::randint(0, 256, {1, c.image_size, c.image_size, 3}, torch::kUInt8);
-    torch::Tensor z = twm->Encode(TorchWorldModelImpl::Preprocess(px));
-    Image img(c.image_size, c.image_size);
-    std::memcpy(img.rgb.data(), px.data_ptr<uint8_t>(), img.rgb.size());
-    EncoderWorkspace ws;
-    Eigen::VectorXf ez;
-    ASSERT_TRUE(wm->Encode(img, &ws, &ez).ok());
-    EXPECT_LE(MaxDiff(z.view({-1}), ez.data()), 1e-4) << "encoder, image " << i;
+    EXPECT_LE(EncoderDiff(twm, *wm, px), 1e-4) << "encoder, image " << i;
   }
 
   // Predictor rollout over the full horizon H = 5 for K = 7 candidates.
@@ -125,13 +133,7 @@ TEST(Parity, SpatialSoftmaxEncoderMatchesWithin1e4) {
     // A bright square at a different place in each image, so the keypoints differ between them.
     torch::Tensor px = torch::randint(0, 64, {1, c.image_size, c.image_size, 3}, torch::kUInt8);
     px.narrow(1, 8 + 16 * i, 10).narrow(2, 40 - 12 * i, 10).fill_(255);
-    torch::Tensor z = twm->Encode(TorchWorldModelImpl::Preprocess(px));
-    Image img(c.image_size, c.image_size);
-    std::memcpy(img.rgb.data(), px.data_ptr<uint8_t>(), img.rgb.size());
-    EncoderWorkspace ws;
-    Eigen::VectorXf ez;
-    ASSERT_TRUE(wm->Encode(img, &ws, &ez).ok());
-    EXPECT_LE(MaxDiff(z.view({-1}), ez.data()), 1e-4) << "keypoint encoder, image " << i;
+    EXPECT_LE(EncoderDiff(twm, *wm, px), 1e-4) << "keypoint encoder, image " << i;
   }
   std::filesystem::remove(path);
 }
