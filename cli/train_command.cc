@@ -177,6 +177,10 @@ void RegisterTrain(CLI::App& app) {
   tp->add_flag("--fresh-predictor", q->o.fresh_predictor,
                "a fresh, seeded predictor even at the encoder file's width (a width screen's control); not with --init");
   tp->add_option("--data", q->o.data, "datasets (.h5), repeatable: the expert set, then planner sets")->required();
+  tp->add_option("--data-repeat", q->o.data_repeat,
+                 "per --data set, in order, how often its training windows are listed (>= 1; default 1 each): a small "
+                 "set's share of every batch")
+      ->delimiter(',');
   tp->add_option("--out", q->o.out, "output wm.safetensors (curves .csv/.png and the .ckpt/ checkpoint go next to it)")->required();
   tp->add_option("--cache-dir", q->o.cache_dir, "latent caches (default: <out folder>/latents)");
   tp->add_option("--windows", q->o.windows, "training windows seen in total")

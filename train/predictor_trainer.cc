@@ -153,6 +153,13 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
   const nlohmann::json stage1 = prov_or.ok() && prov_or->is_object() ? *prov_or : nlohmann::json::object();
   const uint64_t split_seed = o.split_seed >= 0 ? static_cast<uint64_t>(o.split_seed) : stage1.value("train_seed", uint64_t{0});
   if (o.predictor_hidden < 0) return InvalidArgument("train-predictor: --predictor-hidden must be > 0");
+  if (!o.data_repeat.empty() && o.data_repeat.size() != o.data.size())
+    return InvalidArgument("train-predictor: --data-repeat has " + std::to_string(o.data_repeat.size()) +
+                           " values for " + std::to_string(o.data.size()) + " --data sets (one per set, in order)");
+  for (size_t i = 0; i < o.data_repeat.size(); ++i)
+    if (o.data_repeat[i] < 1)
+      return InvalidArgument("train-predictor: --data-repeat value " + std::to_string(o.data_repeat[i]) + " for '" +
+                             o.data[i] + "' must be >= 1");
   WorldModelConfig c = eigen_wm.config();
   if (o.fresh_predictor && !o.init.empty())
     return InvalidArgument("train-predictor: --fresh-predictor and --init contradict each other (--init would replace "
@@ -207,7 +214,9 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
   nlohmann::json sources = nlohmann::json::array();
   const int64_t span = static_cast<int64_t>(o.horizon) * c.action_block;
   int64_t row0 = 0;
-  for (const std::string& path : o.data) {
+  for (size_t di = 0; di < o.data.size(); ++di) {
+    const std::string& path = o.data[di];
+    const int repeat = o.data_repeat.empty() ? 1 : o.data_repeat[di];
     PRISM_ASSIGN_OR_RETURN(auto ds, EpisodeDataset::Open(path));
     if (ds->action_dim() != c.action_dim || ds->image_size() != c.image_size)
       return InvalidArgument("train-predictor: dataset '" + path + "' (" + std::to_string(ds->image_size()) + " px, A=" +
@@ -232,6 +241,8 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
       for (int64_t r = 0; r < len; ++r) d.episode_start.push_back(off);
       AddWindows(off, len, span, is_val[e] ? &val_here : &d.train);
     }
+    const size_t listed_once = d.train.size();
+    for (int k = 1; k < repeat; ++k) d.train.insert(d.train.end(), d.train.begin() + train_before, d.train.begin() + listed_once);
     std::mt19937_64 rng(split_seed ^ 0xBA1ull);
     std::shuffle(val_here.begin(), val_here.end(), rng);
     if (static_cast<int>(val_here.size()) > o.val_windows) val_here.resize(o.val_windows);
@@ -240,7 +251,8 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
                        {"seed", ds->attributes().value("seed", nlohmann::json(nullptr))},
                        {"episodes", ds->episodes()},
                        {"frames", ds->frames()},
-                       {"train_windows", d.train.size() - train_before},
+                       {"train_windows", (d.train.size() - train_before) / repeat},
+                       {"repeat", repeat},
                        {"val_windows", val_here.size()},
                        {"latents", info.ToJson()}});
     row0 += ds->frames();
@@ -271,7 +283,7 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
   double prior_seconds = 0;
   // The loss and optimiser options, checked on resume since session 31 (a checkpoint written before holds none and is
   // checked on the rest only).
-  const nlohmann::json options = {{"lr", o.lr},
+  nlohmann::json options = {{"lr", o.lr},
                                   {"weight_decay", o.weight_decay},
                                   {"warmup_steps", o.warmup_steps},
                                   {"grad_clip", o.grad_clip},
@@ -283,11 +295,12 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
                                   {"eval_every", eval_every},
                                   {"split_seed", o.split_seed},
                                   {"init", o.init}};
+  if (!o.data_repeat.empty()) options["data_repeat"] = o.data_repeat;  // only when set: older checkpoints stay resumable
   if (o.resume && ckpt.HasState()) {
     PRISM_ASSIGN_OR_RETURN(nlohmann::json st, ckpt.ReadState());
     if (st.contains("options") && st["options"] != options)
       return FailedPrecondition("train-predictor: the checkpoint '" + ckpt.path() + "' was made with other options (learning rate, "
-                                "schedule, loss weights, horizon, validation, evaluation interval, split seed or --init); "
+                                "schedule, loss weights, horizon, validation, evaluation interval, split seed, --init or --data-repeat); "
                                 "rerun without --resume to start over");
     if (st.value("total_steps", -1L) != total_steps || st.value("batch", -1) != o.batch || st.value("seed", uint64_t{0}) != o.seed ||
         st.value("encoder_digest", std::string()) != enc_digest || st.value("data", nlohmann::json()) != nlohmann::json(o.data) ||

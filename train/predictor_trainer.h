@@ -24,6 +24,11 @@
 // validation teacher-forced + rollout error over the validation windows of all
 // datasets, evaluated every eval_every steps.
 //
+// Weighting (`data_repeat`, one integer >= 1 per dataset, empty = all 1): the training windows
+// of dataset i appear data_repeat[i] times in the list batches are drawn from, so a small set
+// (e.g. the probe's executed plan-call candidates, one window per 26-frame episode) can be
+// given a fixed share of every batch; validation windows are never repeated.
+//
 // Long runs: batch i is drawn from DeriveKey(seed, i), so a run is a pure function of
 // its options (bit-reproducible at one thread) and --resume continues bit-identically
 // from <out stem>.ckpt/ (model, optimiser, evaluation history), written at every
@@ -54,6 +59,7 @@ struct PredictorTrainOptions {
   int predictor_hidden = 0;       // > 0: this predictor width (a fresh predictor if it differs from the encoder file's)
   bool fresh_predictor = false;   // a fresh predictor even at the encoder file's width (header)
   std::vector<std::string> data;  // datasets (.h5); all must match the encoder's image size and action dim
+  std::vector<int> data_repeat;   // per dataset, how often its training windows are listed (empty: once each; header)
   std::string out;                // output wm.safetensors; <stem>.csv/.png curves, <stem>.ckpt/ checkpoint
   std::string cache_dir;          // latent caches (default: <out's folder>/latents)
   int64_t windows = 20'000'000;   // training windows seen in total (steps = windows / batch)

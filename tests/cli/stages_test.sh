@@ -9,7 +9,8 @@
 #   * train-predictor (stage 2 on cached latents) is bit-reproducible at one thread, reuses its
 #     latent cache, resumes bit-identically, leaves the encoder's tensors untouched, and a file it
 #     writes loads in the Eigen engine (prism eval runs with it); --predictor-hidden trains a fresh,
-#     seeded predictor of another width behind the same frozen encoder;
+#     seeded predictor of another width behind the same frozen encoder; --data-repeat weights a set
+#     (all ones = the unweighted run) and bad values are refused by name;
 #   * planner-data records the planner's executed steps as a dataset whose episode count, lengths
 #     and success agree with prism eval on the same pairs and seed.
 set -euo pipefail
@@ -242,6 +243,15 @@ $prism eval "${pd[@]}" --episodes 6 --threads 1 --quiet --json > "$tmp/eval.json
 $prism planner-data "${pd[@]}" --episodes 6 --threads 1 --out "$tmp/pd1.h5" --quiet --json > /dev/null
 cmp "$tmp/pd.h5" "$tmp/pd1.h5" || { echo "planner-data depends on --threads"; exit 1; }
 $prism train-predictor "${s2[@]}" --data "$tmp/pd.h5" --out "$tmp/s2e/wm.safetensors" > "$tmp/s2e.json"
+# --data-repeat: all ones is the unweighted run; a repeated set keeps its window count and changes the batches.
+$prism train-predictor "${s2[@]}" --data "$tmp/pd.h5" --data-repeat 1,1 --cache-dir "$tmp/s2e/latents" --out "$tmp/s2r1/wm.safetensors" > /dev/null
+$prism train-predictor "${s2[@]}" --data "$tmp/pd.h5" --data-repeat 1,3 --cache-dir "$tmp/s2e/latents" --out "$tmp/s2r3/wm.safetensors" > "$tmp/s2r3.json"
+for bad in 1 0,1; do
+  if $prism train-predictor "${s2[@]}" --data "$tmp/pd.h5" --data-repeat $bad --out "$tmp/x/wm.safetensors" 2> "$tmp/err"; then
+    echo "--data-repeat $bad accepted"; exit 1
+  fi
+  grep -q "data-repeat" "$tmp/err"
+done
 python3 - "$tmp" <<'PY'
 import json, sys
 tmp = sys.argv[1]
@@ -250,6 +260,13 @@ assert pd["episodes"] == 6 and abs(pd["success_rate"] - ev["success_rate"]) < 1e
 assert pd["frames"] == sum(e["steps"] + 1 for e in ev["episodes"]), (pd["frames"], [e["steps"] for e in ev["episodes"]])
 s2e = json.load(open(f"{tmp}/s2e.json"))
 assert len(s2e["sources"]) == 2 and s2e["sources"][1]["frames"] == pd["frames"]
+from safetensors_raw import tensors
+e, r1, r3 = (tensors(f"{tmp}/{d}/wm.safetensors") for d in ("s2e", "s2r1", "s2r3"))
+assert all(e[k] == r1[k] for k in e), "--data-repeat 1,1 differs from the unweighted run"
+assert any(e[k] != r3[k] for k in e if k.startswith("predictor.")), "--data-repeat 1,3 changed nothing"
+s2r3 = json.load(open(f"{tmp}/s2r3.json"))
+assert [s["repeat"] for s in s2r3["sources"]] == [1, 3], s2r3["sources"]
+assert [s["train_windows"] for s in s2r3["sources"]] == [s["train_windows"] for s in s2e["sources"]]
 PY
 # Bad inputs name the problem.
 if $prism train-predictor --encoder "$tmp/nope.safetensors" --data "$tmp/train.h5" --out "$tmp/x/wm.safetensors" 2> "$tmp/err"; then
