@@ -241,8 +241,10 @@ StatusOr<nlohmann::json> TrainPredictor(const PredictorTrainOptions& o) {
       for (int64_t r = 0; r < len; ++r) d.episode_start.push_back(off);
       AddWindows(off, len, span, is_val[e] ? &val_here : &d.train);
     }
-    const size_t listed_once = d.train.size();
-    for (int k = 1; k < repeat; ++k) d.train.insert(d.train.end(), d.train.begin() + train_before, d.train.begin() + listed_once);
+    if (repeat > 1) {  // a copy: inserting a vector's own range into it is undefined
+      const std::vector<int64_t> listed_once(d.train.begin() + static_cast<std::ptrdiff_t>(train_before), d.train.end());
+      for (int k = 1; k < repeat; ++k) d.train.insert(d.train.end(), listed_once.begin(), listed_once.end());
+    }
     std::mt19937_64 rng(split_seed ^ 0xBA1ull);
     std::shuffle(val_here.begin(), val_here.end(), rng);
     if (static_cast<int>(val_here.size()) > o.val_windows) val_here.resize(o.val_windows);
