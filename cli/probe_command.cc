@@ -165,7 +165,8 @@ void RegisterProbe(CLI::App& app) {
                 "also rescore every iteration's candidates with bf16 rollouts and report how their ranking agrees");
   cmd->add_option("--second-opinion", a->second_opinion,
                   "a second world-model file over the same encoder: how it, and the mean of the two models' final "
-                  "embeddings, score the expert's actions and the plan (are the first model's exploits shared?)");
+                  "embeddings, score the expert's actions and the plan (are the first model's exploits shared?); with "
+                  "--candidates also how both rank the executed candidates (a two-member ensemble's order)");
   cmd->add_option("--readout-frames", a->readout_frames,
                   "fit a linear read-out of the task's state from embeddings on N frames of --data and report, per "
                   "state column, the errors of the goal frame, the expert rollout's and the plan's predictions in the "

@@ -229,7 +229,7 @@ nlohmann::json OptionalJson(const std::optional<double>& v) { return v ? nlohman
 }  // namespace
 
 nlohmann::json CandidateCheck::ToJson() const {
-  return {{"iteration", iteration},
+  nlohmann::json j = {{"iteration", iteration},
           {"candidates", candidates},
           {"rho_model_real", OptionalJson(rho_model_real)},
           {"rho_model_task", OptionalJson(rho_model_task)},
@@ -238,10 +238,18 @@ nlohmann::json CandidateCheck::ToJson() const {
           {"task_of_real_best", task_of_real_best},
           {"task_min", task_min},
           {"task_median", task_median}};
+  if (task_of_mean_best) {
+    j["rho_second_task"] = OptionalJson(rho_second_task);
+    j["rho_mean_task"] = OptionalJson(rho_mean_task);
+    j["rho_mean_real"] = OptionalJson(rho_mean_real);
+    j["task_of_second_best"] = *task_of_second_best;
+    j["task_of_mean_best"] = *task_of_mean_best;
+  }
+  return j;
 }
 
 nlohmann::json CandidateSummary::ToJson() const {
-  return {{"iteration", iteration},
+  nlohmann::json j = {{"iteration", iteration},
           {"pairs", pairs},
           {"rho_model_real_median", rho_model_real_median},
           {"rho_model_real_defined", rho_model_real_defined},
@@ -252,6 +260,14 @@ nlohmann::json CandidateSummary::ToJson() const {
           {"task_of_model_best_ratio_median", task_of_model_best_ratio_median},
           {"task_of_real_best_ratio_median", task_of_real_best_ratio_median},
           {"task_min_ratio_median", task_min_ratio_median}};
+  if (task_of_mean_best_ratio_median) {
+    j["rho_second_task_median"] = OptionalJson(rho_second_task_median);
+    j["rho_mean_task_median"] = OptionalJson(rho_mean_task_median);
+    j["rho_mean_real_median"] = OptionalJson(rho_mean_real_median);
+    j["task_of_second_best_ratio_median"] = *task_of_second_best_ratio_median;
+    j["task_of_mean_best_ratio_median"] = *task_of_mean_best_ratio_median;
+  }
+  return j;
 }
 
 nlohmann::json ProbeResult::ToJson() const {
@@ -463,7 +479,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
       std::vector<int> order(static_cast<size_t>(k));
       for (int j = 0; j < k; ++j) order[static_cast<size_t>(j)] = j;
       std::stable_sort(order.begin(), order.end(), [&](int x, int y) { return costs(x) < costs(y); });
-      std::vector<double> model, real, dist;
+      std::vector<double> model, real, dist, model2, mean2;
       for (int q = 0; q < n; ++q) {
         const int j = order[static_cast<size_t>(n == 1 ? 0 : (static_cast<int64_t>(q) * (k - 1)) / (n - 1))];
         raw_c = Eigen::Map<const Eigen::MatrixXf>(cands.col(j).data(), a, steps);
@@ -483,6 +499,14 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
         model.push_back(costs(j));
         real.push_back((z - z_goal).squaredNorm());
         dist.push_back(distance);
+        if (second) {  // the first model's final embedding of this candidate, then the second's and the mean's costs
+          wm.Rollout(history, cands.col(j), &roll, &final_z);
+          const Eigen::VectorXf first_final = final_z.col(0);
+          double c2 = 0, cm = 0;
+          second_costs(raw_c, first_final, &c2, &cm);
+          model2.push_back(c2);
+          mean2.push_back(cm);
+        }
       }
       CandidateCheck cc;
       cc.iteration = it;
@@ -497,6 +521,13 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
       cc.task_of_real_best = dist[argmin(real)];
       cc.task_min = *std::min_element(dist.begin(), dist.end());
       cc.task_median = Median(dist);
+      if (second) {
+        cc.rho_second_task = SpearmanCorrelation(model2, dist);
+        cc.rho_mean_task = SpearmanCorrelation(mean2, dist);
+        cc.rho_mean_real = SpearmanCorrelation(mean2, real);
+        cc.task_of_second_best = dist[argmin(model2)];
+        cc.task_of_mean_best = dist[argmin(mean2)];
+      }
       out->push_back(cc);
     }
     return Status::Ok();
@@ -745,7 +776,7 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
     for (size_t q = 0; q < r.pairs[0].candidates.size(); ++q) {
       CandidateSummary cs;
       cs.iteration = r.pairs[0].candidates[q].iteration;
-      std::vector<double> mr, mt, rt, mb, rb, mn;
+      std::vector<double> mr, mt, rt, mb, rb, mn, st, et, er, sb, eb;
       for (const ProbePair& p : r.pairs) {
         if (q >= p.candidates.size()) continue;
         const CandidateCheck& cc = p.candidates[q];
@@ -757,7 +788,14 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
           mb.push_back(cc.task_of_model_best / p.start_distance);
           rb.push_back(cc.task_of_real_best / p.start_distance);
           mn.push_back(cc.task_min / p.start_distance);
+          if (cc.task_of_mean_best) {
+            sb.push_back(*cc.task_of_second_best / p.start_distance);
+            eb.push_back(*cc.task_of_mean_best / p.start_distance);
+          }
         }
+        if (cc.rho_second_task) st.push_back(*cc.rho_second_task);
+        if (cc.rho_mean_task) et.push_back(*cc.rho_mean_task);
+        if (cc.rho_mean_real) er.push_back(*cc.rho_mean_real);
       }
       cs.rho_model_real_defined = static_cast<int>(mr.size());
       cs.rho_model_task_defined = static_cast<int>(mt.size());
@@ -768,6 +806,13 @@ StatusOr<ProbeResult> ProbeWorldModel(const ProbeOptions& o, const EpisodeDatase
       cs.task_of_model_best_ratio_median = Median(mb);
       cs.task_of_real_best_ratio_median = Median(rb);
       cs.task_min_ratio_median = Median(mn);
+      if (second) {
+        cs.rho_second_task_median = Median(st);
+        cs.rho_mean_task_median = Median(et);
+        cs.rho_mean_real_median = Median(er);
+        cs.task_of_second_best_ratio_median = Median(sb);
+        cs.task_of_mean_best_ratio_median = Median(eb);
+      }
       r.candidates.push_back(cs);
     }
   }

@@ -104,6 +104,11 @@ struct CandidateCheck {
   // The task's Distance after the sampled candidate the model ranks first, after the one the real frame's cost
   // ranks first, and the sample's lowest and median Distance.
   double task_of_model_best = 0, task_of_real_best = 0, task_min = 0, task_median = 0;
+  // With ProbeOptions::second_opinion: the same sample scored by the second model and by the mean of the two models'
+  // predicted final embeddings (a two-member ensemble's cost), against the task's Distance, and the Distance after
+  // the candidate each ranks first. Would an ensemble order the search's own candidates better than one model?
+  std::optional<double> rho_second_task, rho_mean_task, rho_mean_real;
+  std::optional<double> task_of_second_best, task_of_mean_best;
   nlohmann::json ToJson() const;
 };
 
@@ -114,6 +119,9 @@ struct CandidateSummary {
   int rho_model_real_defined = 0, rho_model_task_defined = 0, rho_real_task_defined = 0;
   double rho_model_real_median = 0, rho_model_task_median = 0, rho_real_task_median = 0;
   double task_of_model_best_ratio_median = 0, task_of_real_best_ratio_median = 0, task_min_ratio_median = 0;
+  // With ProbeOptions::second_opinion (CandidateCheck's second-model fields), the same medians; absent without it.
+  std::optional<double> rho_second_task_median, rho_mean_task_median, rho_mean_real_median;
+  std::optional<double> task_of_second_best_ratio_median, task_of_mean_best_ratio_median;
   nlohmann::json ToJson() const;
 };
 
