@@ -118,6 +118,28 @@ exploited = sum(x["expert_success"] and not x["plan_success"] and x["cost_plan"]
 assert s["exploited_pairs"] == exploited and s["second_not_fooled"] == 0, s
 assert abs(s["second_plan_below_expert"] - p["plan_below_expert"]) < 1e-9, (s, p["plan_below_expert"])
 '
+# --second-opinion with --candidates: the second model and the two-model mean also rank the sampled candidates; with
+# the same file both orders are the model's own (bar a near-tie the separate one-column rollout may swap).
+$prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 6 --K 16 \
+  --planner '{"iterations": 2}' --candidates 8 --second-opinion "$root/models/pusht/wm.safetensors" --quiet --json |
+  python3 -c '
+import json, sys
+p = json.load(sys.stdin)
+checks = [c for x in p["pairs"] for c in x["candidates"]]
+assert len(checks) == 12, len(checks)
+same = 0
+for c in checks:
+    for k in ["rho_second_task", "rho_mean_task"]:
+        assert (c[k] is None) == (c["rho_model_task"] is None), c
+        if c[k] is not None:
+            assert abs(c[k] - c["rho_model_task"]) <= 0.1, (k, c)
+    same += c["rho_mean_task"] == c["rho_model_task"] and c["task_of_mean_best"] == c["task_of_model_best"]
+    assert c["task_of_second_best"] >= c["task_min"] and c["task_of_mean_best"] >= c["task_min"], c
+assert same >= 10, same
+for s in p["candidates"]:
+    assert abs(s["rho_mean_task_median"] - s["rho_model_task_median"]) <= 0.1, s
+    assert s["task_of_mean_best_ratio_median"] >= s["task_min_ratio_median"], s
+'
 # --readout-frames: a state read-out fitted on frames of the set, every pair's errors in the task's units.
 $prism probe --task pusht --models "$root/models/pusht" --data "$tmp/eval.h5" --pairs 6 --K 16 \
   --planner '{"iterations": 2}' --readout-frames 400 --quiet --json |
