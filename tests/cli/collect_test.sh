@@ -24,6 +24,17 @@ $prism collect --task cube --continue-after-goal --max-steps 40 --episodes 3 --s
 $prism collect --task cube --continue-after-goal --max-steps 40 --episodes 3 --seed 7 --image-size 16 --processes 2 \
   --out "$tmp/c2.h5" --quiet
 cmp "$tmp/c1.h5" "$tmp/c2.h5" || { echo "cube collect output depends on --processes"; exit 1; }
+# The image size changes the pictures only: the same seed gives the same episodes (the states every displacement is
+# measured from), so a set re-collected at another size pairs with the first (scripts/stage1-screen IMAGE_SIZE).
+$prism collect --task cube --continue-after-goal --max-steps 40 --episodes 3 --seed 7 --image-size 24 --out "$tmp/c3.h5" --quiet
+for f in c1 c3; do $prism data-info --data "$tmp/$f.h5" --json > "$tmp/$f.json"; done
+python3 - "$tmp/c1.json" "$tmp/c3.json" <<'EOF'
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:3])
+assert a["attributes"]["image_size"] == 16 and b["attributes"]["image_size"] == 24, (a["attributes"], b["attributes"])
+for k in ("episodes", "frames", "displacement_pairs", "mean_displacement", "median_displacement"):
+    assert a[k] == b[k], (k, a[k], b[k])
+EOF
 if $prism collect --task pusht --episodes 2 --seed 0 --workers 2 --processes 2 --out "$tmp/x.h5" 2> "$tmp/err"; then
   echo "--workers with --processes accepted"; exit 1
 fi
