@@ -5,6 +5,8 @@
 mcnemar(b, c): McNemar's exact test on matched binary outcomes. b = pairs where the first succeeded and the
     second failed, c = the reverse. Under H0 b ~ Binomial(b + c, 1/2); the two-sided p is
     min(1, 2 * P(X <= min(b, c))), and 1 with no discordant pairs (the same formula as McNemarExact).
+discordant(first, second): over matched episodes (two equal-length lists of booleans), the pairs only the first
+    solves and the pairs only the second solves: mcnemar's b and c.
 fisher(a, n1, b, n2): Fisher's exact test, two-sided, of a successes in n1 against b in n2 (unmatched
     episodes): the sum of the probabilities of every table with the same margins no more likely than the
     observed one (relative tolerance 1e-9 for ties in floating point).
@@ -19,6 +21,13 @@ def mcnemar(b, c):
     if n == 0:
         return 1.0
     return min(1.0, 2 * sum(math.comb(n, i) for i in range(min(b, c) + 1)) / 2 ** n)
+
+
+def discordant(first, second):
+    if len(first) != len(second):
+        raise ValueError(f"discordant: the two runs have different episode counts ({len(first)}, {len(second)})")
+    return (sum(bool(x) and not bool(y) for x, y in zip(first, second)),
+            sum(bool(y) and not bool(x) for x, y in zip(first, second)))
 
 
 def fisher(a, n1, b, n2):

@@ -6,7 +6,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.join(sys.argv[1], "scripts", "lib"))
-from stats import fisher, mcnemar  # noqa: E402
+from stats import discordant, fisher, mcnemar  # noqa: E402
 
 failures = []
 
@@ -27,7 +27,11 @@ check("fisher lady tasting tea 3/4 vs 1/4", fisher(3, 4, 1, 4), 17 / 35)  # Fish
 check("fisher symmetric", fisher(1, 4, 3, 4), 17 / 35)
 check("fisher all-or-nothing 4/4 vs 0/4", fisher(4, 4, 0, 4), 2 / 70)
 check("fisher equal rates", fisher(5, 10, 5, 10), 1.0)
-for bad in (lambda: mcnemar(-1, 3), lambda: fisher(5, 4, 1, 4), lambda: fisher(-1, 4, 1, 4)):
+if discordant([True, True, False, False, True], [True, False, True, False, False]) != (2, 1):
+    failures.append("discordant: want (2, 1) (only the first at 2 and 5, only the second at 3)")
+if discordant([], []) != (0, 0):
+    failures.append("discordant of no episodes: want (0, 0)")
+for bad in (lambda: mcnemar(-1, 3), lambda: discordant([True], [True, False]), lambda: fisher(5, 4, 1, 4), lambda: fisher(-1, 4, 1, 4)):
     try:
         bad()
         failures.append("bad input was accepted")
