@@ -15,7 +15,7 @@ struct EvalArgs {
   int k = 128, episodes = 50, first = 0, threads = 1;
   uint64_t seed = 0;
   double s = -1;
-  bool json = false, quiet = false;
+  bool json = false, quiet = false, trace_distance = false;
 };
 
 int Fail(const std::string& msg, int code = 2) {
@@ -26,6 +26,7 @@ int Fail(const std::string& msg, int code = 2) {
 int RunEval(const EvalArgs& a) {
   EvalOptions o;
   o.task = a.task;
+  if (a.trace_distance && !a.json) return Fail("--trace-distance needs --json (it adds \"distance_at_plan\" to each episode)");
   if (Status st = ParseMethodAndPlanner(a.method, a.planner_json, &o.method, &o.planner); !st.ok()) return Fail(st.message());
   if (Status st = ApplyProtocolFlag(a.protocol_json, &o.protocol); !st.ok()) return Fail(st.message());
   auto task_options = ParseJsonArg("--task-options", a.task_options_json);
@@ -76,6 +77,8 @@ int RunEval(const EvalArgs& a) {
   j["threads"] = o.threads;
   if (MethodIsOracle(o.method)) j["oracle_cost"] = std::string(OracleCostName(o.oracle_cost));
   if (o.oracle_cost == OracleCostKind::kEmbedding) j["models"] = a.models.empty() ? "models/" + a.task : a.models;
+  if (a.trace_distance)
+    for (size_t i = 0; i < r->records.size(); ++i) j["episodes"][i]["distance_at_plan"] = r->records[i].distance_at_plan;
   if (a.json) {
     std::cout << j.dump(2) << "\n";
   } else {
@@ -111,6 +114,9 @@ void RegisterEval(CLI::App& app) {
                   "distance of the true final frame: the learned cost on the true dynamics, a diagnostic)");
   cmd->add_option("--threads", a->threads, "episodes in parallel (results do not depend on it)")->check(CLI::Range(1, 256));
   cmd->add_flag("--json", a->json, "print JSON with per-episode records");
+  cmd->add_flag("--trace-distance", a->trace_distance,
+                "with --json: each episode's task distance to the goal before every plan call and at the end "
+                "(\"distance_at_plan\"; where in the closed loop it stalls)");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
   cmd->callback([a] { SetExitCode(RunEval(*a)); });
 }

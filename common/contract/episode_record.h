@@ -15,6 +15,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -33,6 +34,10 @@ struct EpisodeRecord {
   int plan_calls = 0;
   double ms_per_plan = 0;        // mean time inside Policy::Act per plan call
   double prior_ms_per_plan = 0;  // of which the prior head
+  // A diagnostic of the episode runner, not part of the wire form (ToJson omits it, FromJson leaves it empty):
+  // Task::Distance to the goal just before each plan call, then once at the end (plan_calls + 1 entries).
+  // `prism eval --trace-distance` prints it; it shows where in the closed loop an episode stalls.
+  std::vector<double> distance_at_plan;
 
   nlohmann::json ToJson() const;
   // `where` prefixes error messages ("records[3]"). Unknown fields are ignored (newer workers may add some).

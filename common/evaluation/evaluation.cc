@@ -32,6 +32,7 @@ Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const 
                   const EvalProtocol& protocol, uint64_t episode_key, EpisodeRecord* out, Episode* recording) {
   out->start_row = sg.start_row;
   out->goal_row = sg.goal_row;
+  out->distance_at_plan.clear();
   task.Reset(DeriveKey({episode_key, 0x7E5E7}));
   EpisodeGoal goal;
   goal.state = data.SimState(sg.goal_row);
@@ -74,6 +75,7 @@ Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const 
       PRISM_RETURN_IF_ERROR(policy.Observe(obs));
     }
     if (next >= actions.cols()) {
+      out->distance_at_plan.push_back(task.Distance(goal.state));
       ActStats stats;
       PRISM_RETURN_IF_ERROR(policy.Act(task, out->plan_calls, &actions, &stats));
       if (actions.cols() == 0 || actions.rows() != task.action_dim())
@@ -93,6 +95,7 @@ Status RunEpisode(Task& task, Policy& policy, const EpisodeDataset& data, const 
     }
   }
   out->final_distance = task.Distance(goal.state);
+  out->distance_at_plan.push_back(out->final_distance);
   out->ms_per_plan = out->plan_calls ? plan_ms_total / out->plan_calls : 0.0;
   out->prior_ms_per_plan = out->plan_calls ? prior_ms_total / out->plan_calls : 0.0;
   if (recording) {

@@ -218,7 +218,11 @@ PY
 mkdir -p "$tmp/mw"
 cp "$tmp/s2w/wm.safetensors" "$tmp/mw/wm.safetensors"
 $prism eval --task pusht --models "$tmp/mw" --data "$tmp/train.h5" --method mppi --K 8 --planner '{"iterations":2}' --seed 5 \
-  --episodes 2 --quiet --json > "$tmp/eval-w.json"
+  --episodes 2 --quiet --json --trace-distance > "$tmp/eval-w.json"
+if $prism eval --task pusht --models "$tmp/mw" --data "$tmp/train.h5" --method mppi --episodes 1 --trace-distance 2> "$tmp/err"; then
+  echo "--trace-distance without --json accepted"; exit 1
+fi
+grep -q -- "--trace-distance needs --json" "$tmp/err"
 python3 - "$tmp" <<'PY'
 import json, sys
 tmp = sys.argv[1]
@@ -231,7 +235,10 @@ assert any(w[k] != y[k] for k in w if k.startswith("predictor.")), "--seed does 
 enc = tensors(f"{tmp}/full/wm.safetensors")
 assert all(w[k] == enc[k] for k in enc if k.startswith(("encoder.", "projector."))), "widening changed the frozen encoder"
 assert json.loads(meta["provenance"])["fresh_predictor"] is True
-assert len(json.load(open(f"{tmp}/eval-w.json"))["episodes"]) == 2
+ew = json.load(open(f"{tmp}/eval-w.json"))["episodes"]
+assert len(ew) == 2
+for e in ew:  # --trace-distance: the distance before each plan call, then the final one
+    assert len(e["distance_at_plan"]) == e["plan_calls"] + 1 and e["distance_at_plan"][-1] == e["final_distance"], e
 PY
 
 # The planner's own data, and prism eval on the same pairs.

@@ -181,6 +181,12 @@ TEST(Evaluation, OracleSolvesThePointTaskAndRecordsAreThreadIndependent) {
   EXPECT_GE(one->success_rate, 0.75) << one->ToJson().dump();
   for (const auto& r : one->records) {
     EXPECT_GE(r.plan_calls, 1);
+    // The distance trace: one entry before each plan call and one at the end, which is final_distance; the first is
+    // the start's distance, which a 5-step-ahead goal makes positive.
+    ASSERT_EQ(r.distance_at_plan.size(), static_cast<size_t>(r.plan_calls + 1));
+    EXPECT_EQ(r.distance_at_plan.back(), r.final_distance);
+    EXPECT_GT(r.distance_at_plan.front(), 0.0);
+    EXPECT_FALSE(r.ToJson().contains("distance_at_plan"));  // a diagnostic, not the wire form
     if (r.success) {
       EXPECT_EQ(r.steps, r.steps_to_success);  // latched: the episode ends at the first success
       EXPECT_LT(r.final_distance, 0.05);
@@ -193,6 +199,7 @@ TEST(Evaluation, OracleSolvesThePointTaskAndRecordsAreThreadIndependent) {
     EXPECT_EQ(one->records[i].success, three->records[i].success);
     EXPECT_EQ(one->records[i].steps, three->records[i].steps);
     EXPECT_EQ(one->records[i].final_distance, three->records[i].final_distance);
+    EXPECT_EQ(one->records[i].distance_at_plan, three->records[i].distance_at_plan);
   }
   // A batch [4, 8) of the same seed gives the same records as episodes 4..7 of the full run.
   o.first_episode = 4;
